@@ -1,0 +1,49 @@
+"""Exceptions and warnings of armrecruit.
+
+One base class for the package; every error also inherits the matching builtin, so a caller
+may catch either ``armrecruit.InputError`` or ``ValueError``. The CLI turns an
+:class:`InputError` into one line on stderr and exit code 2.
+
+Messages follow one rule: what was expected, what was found, how to fix it. Data conventions
+(units, axis order, angle signs) are written down once in ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ArmRecruitError",
+    "ArmRecruitWarning",
+    "ConvergenceError",
+    "InputError",
+    "ModelError",
+    "OptionalDependencyError",
+    "RangeWarning",
+]
+
+
+class ArmRecruitError(Exception):
+    """Base class of every error raised by armrecruit."""
+
+
+class InputError(ArmRecruitError, ValueError):
+    """A file, option or argument given by the user cannot be used as it is."""
+
+
+class ModelError(InputError):
+    """A model file or preset is missing a field or holds an impossible value."""
+
+
+class ConvergenceError(ArmRecruitError, RuntimeError):
+    """A numerical method did not reach its tolerance (a defect, never bad input)."""
+
+
+class OptionalDependencyError(ArmRecruitError, ImportError):
+    """A feature needs an optional extra (for example ``pip install 'armrecruit[opensim]'``)."""
+
+
+class ArmRecruitWarning(UserWarning):
+    """Base class of every warning issued by armrecruit."""
+
+
+class RangeWarning(ArmRecruitWarning):
+    """A value lies outside a model's documented range (for example a joint angle)."""

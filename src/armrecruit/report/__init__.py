@@ -1,0 +1,1 @@
+"""armrecruit.report."""
