@@ -1,0 +1,51 @@
+"""Shared fixtures.
+
+The OpenSim reference outputs live in ``../shared/reference`` beside the clone (CI lays it
+there). They are read in place, never copied. A missing reference is a failure, not a skip.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+SHARED_DIR = Path(os.environ.get("ARMRECRUIT_SHARED", REPO_ROOT.parent / "shared"))
+REFERENCE_DIR = SHARED_DIR / "reference"
+ARM26_DIR = REFERENCE_DIR / "opensim-arm26"
+
+
+def _require(path: Path) -> Path:
+    if not path.exists():
+        pytest.fail(
+            f"reference file {path} is missing: the tests expect ../shared/reference beside "
+            "the clone (or ARMRECRUIT_SHARED pointing at a shared/ folder)",
+            pytrace=False,
+        )
+    return path
+
+
+@pytest.fixture(scope="session")
+def reference_dir() -> Path:
+    """``shared/reference``: parameters, the study's Table 2 and OpenSim's arm26 files."""
+    return _require(REFERENCE_DIR)
+
+
+@pytest.fixture(scope="session")
+def arm26_dir() -> Path:
+    """``shared/reference/opensim-arm26``: arm26.osim, its motion and OpenSim's results."""
+    return _require(ARM26_DIR)
+
+
+@pytest.fixture(scope="session")
+def arm26_motion(arm26_dir: Path) -> Path:
+    """The tutorial motion the study used (121 frames, 120 Hz, degrees)."""
+    return _require(arm26_dir / "InverseKinematics" / "arm26_InverseKinematics.mot")
+
+
+@pytest.fixture(scope="session")
+def arm26_osim(arm26_dir: Path) -> Path:
+    """OpenSim's arm26 model file."""
+    return _require(arm26_dir / "arm26.osim")
