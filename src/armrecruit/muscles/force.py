@@ -1,0 +1,210 @@
+"""Force capacity of rigid-tendon Thelen muscles at full activation.
+
+For each frame and muscle, with a rigid tendon of length :math:`l_{ts}` and OpenSim's
+constant-thickness pennation model (height :math:`h = l_{opt} \\sin\\alpha_0`):
+
+.. math::
+    l_m = \\sqrt{(L_{mt} - l_{ts})^2 + h^2}, \\quad
+    \\cos\\alpha = (L_{mt} - l_{ts}) / l_m, \\quad
+    v_m = \\dot L_{mt} \\cos\\alpha,
+
+    F^{act} = F_0 f_L(l_m/l_{opt}) f_V(v_m / (v_{max} l_{opt})) \\cos\\alpha, \\qquad
+    F^{pas} = F_0 f_P(l_m/l_{opt}) \\cos\\alpha,
+
+the tendon force at activation *a* being :math:`a F^{act} + F^{pas}`. This is what OpenSim
+4.6's ``Thelen2003Muscle::calcInextensibleTendonActiveFiberForce(s, 1.0)`` returns for the
+active part (OpenSim's static optimization uses it).
+
+Degenerate lengths: as in OpenSim's ``MuscleFixedWidthPennationModel``, the fiber length is
+floored at :math:`l_{min} = \\max(0.01\\,l_{opt},\\; h/\\sin\\alpha_{max})` with
+:math:`\\alpha_{max} = \\arccos 0.1` (84.3 deg); a non-positive :math:`L_{mt} - l_{ts}` counts as
+zero. A fiber at the floor (including every :math:`L_{mt} \\le l_{ts}`) produces no active
+force and has zero fiber velocity, as in OpenSim; its pennation is
+:math:`\\arcsin(h/l_{min})`.
+
+References
+----------
+Thelen DG (2003), J Biomech Eng 125:70. OpenSim 4.6 ``Thelen2003Muscle`` and
+``MuscleFixedWidthPennationModel`` (opensim-core).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from armrecruit.errors import InputError
+from armrecruit.muscles.geometry import GeometryState
+from armrecruit.muscles.parameters import ThelenParameters
+
+__all__ = [
+    "MAXIMUM_PENNATION_RAD",
+    "ForceCapacity",
+    "minimum_fiber_length_m",
+    "muscle_capacity",
+]
+
+#: OpenSim's ``Thelen2003Muscle`` default ``maximum_pennation_angle``, acos(0.1).
+MAXIMUM_PENNATION_RAD = float(np.arccos(0.1))
+#: OpenSim's lower bound on fiber length as a fraction of the optimal length.
+MINIMUM_FIBER_LENGTH_LOPT = 0.01
+
+
+@dataclass(frozen=True)
+class ForceCapacity:
+    """What each muscle can pull at each frame at full activation.
+
+    Parameters
+    ----------
+    active_force_n : numpy.ndarray, shape (n, m)
+        Active force along the tendon at a = 1, :math:`F_0 f_L f_V \\cos\\alpha`, N.
+    passive_force_n : numpy.ndarray, shape (n, m)
+        Passive force along the tendon, :math:`F_0 f_P \\cos\\alpha`, N (zeros when off).
+    fiber_length_m : numpy.ndarray, shape (n, m)
+        Fiber length, m.
+    fiber_velocity_m_s : numpy.ndarray, shape (n, m)
+        Fiber lengthening velocity, m/s.
+    pennation_rad : numpy.ndarray, shape (n, m)
+        Pennation angle, rad.
+    muscle_names : tuple of str
+        The m muscles in column order.
+    """
+
+    active_force_n: np.ndarray
+    passive_force_n: np.ndarray
+    fiber_length_m: np.ndarray
+    fiber_velocity_m_s: np.ndarray
+    pennation_rad: np.ndarray
+    muscle_names: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        expected = np.shape(self.active_force_n)
+        if len(expected) != 2 or expected[1] != len(self.muscle_names):
+            raise InputError(
+                f"expected active_force_n of shape (n, {len(self.muscle_names)}), found "
+                f"{expected}; fix: one column per muscle"
+            )
+        for name in ("passive_force_n", "fiber_length_m", "fiber_velocity_m_s", "pennation_rad"):
+            if np.shape(getattr(self, name)) != expected:
+                raise InputError(
+                    f"expected {name} of shape {expected}, found {np.shape(getattr(self, name))}; "
+                    "fix: all arrays are (frame, muscle)"
+                )
+        object.__setattr__(self, "muscle_names", tuple(self.muscle_names))
+
+    def force_n(self, activation: np.ndarray) -> np.ndarray:
+        """Tendon force :math:`a F^{act} + F^{pas}` for activations of shape (n, m), N."""
+        return np.asarray(activation, dtype=float) * self.active_force_n + self.passive_force_n
+
+
+def minimum_fiber_length_m(parameters: ThelenParameters) -> float:
+    """OpenSim's lower bound on the fiber length of a fixed-width pennated fiber.
+
+    Parameters
+    ----------
+    parameters : ThelenParameters
+
+    Returns
+    -------
+    float
+        :math:`\\max(0.01\\,l_{opt},\\; l_{opt}\\sin\\alpha_0 / \\sin\\alpha_{max})`, m.
+    """
+    height = parameters.optimal_fiber_length_m * np.sin(parameters.pennation_at_optimal_rad)
+    return float(
+        max(
+            MINIMUM_FIBER_LENGTH_LOPT * parameters.optimal_fiber_length_m,
+            height / np.sin(MAXIMUM_PENNATION_RAD),
+        )
+    )
+
+
+def _column(parameters: Sequence[ThelenParameters], name: str) -> np.ndarray:
+    return np.array([getattr(p, name) for p in parameters], dtype=float)
+
+
+def muscle_capacity(
+    parameters: Sequence[ThelenParameters],
+    state: GeometryState,
+    *,
+    passive: bool = True,
+    ideal: bool = False,
+) -> ForceCapacity:
+    """Active and passive force capacity of rigid-tendon Thelen muscles.
+
+    Parameters
+    ----------
+    parameters : sequence of ThelenParameters
+        One per muscle, in the order (and with the names) of ``state.muscle_names``.
+    state : GeometryState
+        Muscle-tendon lengths (n, m) and lengthening speeds (n, m).
+    passive : bool, keyword-only
+        Include the passive fiber force (the study's "with passive force"); zeros if False.
+    ideal : bool, keyword-only
+        Ideal force generators (OpenSim's ``use_muscle_physiology = false``): active = F0,
+        passive = 0; fiber quantities are still computed.
+
+    Returns
+    -------
+    ForceCapacity
+
+    Raises
+    ------
+    InputError
+        If the muscle names or their number differ from the geometry's.
+
+    Notes
+    -----
+    See the module docstring for the equations and the degenerate-length rule.
+    """
+    names = tuple(p.name for p in parameters)
+    if names != state.muscle_names:
+        raise InputError(
+            f"expected parameters for muscles {state.muscle_names}, found {names}; "
+            "fix: give the parameters in the geometry's muscle order"
+        )
+    max_force_n = _column(parameters, "max_isometric_force_n")
+    optimal_length_m = _column(parameters, "optimal_fiber_length_m")
+    slack_length_m = _column(parameters, "tendon_slack_length_m")
+    height_m = optimal_length_m * np.sin(_column(parameters, "pennation_at_optimal_rad"))
+    min_length_m = np.array([minimum_fiber_length_m(p) for p in parameters])
+    vmax_m_s = _column(parameters, "max_contraction_velocity_lopt_s") * optimal_length_m
+
+    along_tendon_m = np.maximum(state.length_m - slack_length_m, 0.0)
+    unclamped_m = np.hypot(along_tendon_m, height_m)
+    at_floor = unclamped_m <= min_length_m
+    fiber_length_m = np.maximum(unclamped_m, min_length_m)
+    pennation_rad = np.arcsin(np.minimum(height_m / fiber_length_m, 1.0))
+    cos_pennation = np.cos(pennation_rad)
+    fiber_velocity_m_s = np.where(at_floor, 0.0, state.lengthening_speed_m_s * cos_pennation)
+
+    normalized_length = fiber_length_m / optimal_length_m
+    normalized_velocity = fiber_velocity_m_s / vmax_m_s
+    # Curve constants may differ per muscle: evaluate column by column (m is small; frames
+    # stay vectorized).
+    f_l = np.empty_like(fiber_length_m)
+    f_v = np.empty_like(fiber_length_m)
+    f_p = np.empty_like(fiber_length_m)
+    for i, p in enumerate(parameters):
+        curves = p.curves
+        f_l[:, i] = curves.active_force_length(normalized_length[:, i])
+        f_v[:, i] = curves.force_velocity(normalized_velocity[:, i])
+        f_p[:, i] = curves.passive_force_length(normalized_length[:, i])
+
+    if ideal:
+        active_force_n = np.broadcast_to(max_force_n, fiber_length_m.shape).copy()
+        passive_force_n = np.zeros_like(fiber_length_m)
+    else:
+        active_force_n = np.where(at_floor, 0.0, max_force_n * f_l * f_v * cos_pennation)
+        passive_force_n = (
+            max_force_n * f_p * cos_pennation if passive else np.zeros_like(fiber_length_m)
+        )
+    return ForceCapacity(
+        active_force_n=active_force_n,
+        passive_force_n=passive_force_n,
+        fiber_length_m=fiber_length_m,
+        fiber_velocity_m_s=fiber_velocity_m_s,
+        pennation_rad=pennation_rad,
+        muscle_names=names,
+    )

@@ -1,0 +1,328 @@
+"""Pigeon, Yahia & Feldman (1996) moment arms for the study's seven elbow muscles.
+
+::
+
+        shoulder (q0 = r_shoulder_elev)            positive q = flexion (forward)
+           o
+           |   biceps (+) in front, triceps (-) behind
+           |   upper arm
+           |
+           o  elbow (q1 = r_elbow_flex, 0 = full extension)
+            \\
+             \\  forearm
+
+Elbow moment arms (mm) are Pigeon's polynomials in the elbow angle theta in **degrees**:
+
+.. math:: r(\\theta) = c_0 + c_1 10^{-1}\\theta + c_2 10^{-3}\\theta^2 + c_3 10^{-5}\\theta^3
+          + c_4 10^{-7}\\theta^4 + c_5 10^{-9}\\theta^5,
+
+positive = flexor (OpenSim's sign: positive moment at ``r_elbow_flex``). Shoulder moment arms
+are Pigeon's constants: biceps (both heads) +29.21 mm, triceps long head -25.40 mm, the
+others do not cross the shoulder.
+
+Muscle-tendon length follows from :math:`r = -\\partial L/\\partial q` (q in rad):
+
+.. math:: L(q) = L_{ref} - r_s (q_0 - q_{0,ref})
+          - \\frac{\\pi}{180} 10^{-3} \\left[R(\\theta) - R(\\theta_{ref})\\right],
+          \\qquad R(\\theta) = \\sum_k a_k \\theta^{k+1}/(k+1),
+
+with :math:`a_k` the scaled coefficients (mm per degree power) and :math:`\\theta` in degrees;
+the lengthening speed is :math:`\\dot L = -\\sum_j r_j \\dot q_j`.
+
+Reference pose and lengths: shoulder 0, elbow 90 deg. For the six arm26 muscles
+:math:`L_{ref}` is the muscle-tendon length of OpenSim's arm26 model at that pose
+(``Muscle.getLength`` in OpenSim 4.6, arm26.osim; fiber lengths 0.75-1.26 l_opt there with a
+rigid tendon); for the brachioradialis, which arm26 lacks, :math:`L_{ref} = l_{opt} + l_{ts}`
+(Holzbaur 2005 values), i.e. the fiber is at its optimal length at 90 deg, where the
+brachioradialis moment arm peaks.
+
+Valid range: Pigeon fitted 0..130 deg (the arm26 elbow range). Outside it the polynomials
+are extrapolated unchanged, and a :class:`~armrecruit.errors.RangeWarning` is issued when an
+elbow angle lies more than 1 deg outside (the tutorial motion starts at -0.05 deg).
+
+References
+----------
+Pigeon P, Yahia L, Feldman AG (1996). Moment arms and lengths of human upper limb muscles as
+functions of joint angles. J Biomech 29:1365-1370.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from armrecruit.errors import ModelError, RangeWarning
+from armrecruit.muscles.geometry import COORDINATE_NAMES, GeometryState, check_joint_arrays
+
+__all__ = [
+    "ELBOW_RANGE_RAD",
+    "PAPER_MUSCLES",
+    "PIGEON_ELBOW_COEFFICIENTS",
+    "PIGEON_SHOULDER_MOMENT_ARM_M",
+    "REFERENCE_LENGTH_M",
+    "PigeonGeometry",
+    "pigeon_elbow_moment_arm_m",
+]
+
+#: The study's seven muscles, in its order.
+PAPER_MUSCLES: tuple[str, ...] = (
+    "BIClong", "BICshort", "BRA", "BRD", "TRIlong", "TRIlat", "TRImed",
+)
+
+#: Pigeon et al. (1996) elbow polynomial coefficients c0..c5 (mm, theta in degrees).
+PIGEON_ELBOW_COEFFICIENTS: dict[str, tuple[float, ...]] = {
+    "biceps": (14.660, 4.5322, 1.8047, -2.9883, 0.0, 0.0),
+    "triceps": (-23.287, -3.0284, 12.886, -19.092, 13.277, -3.5171),
+    "brachialis": (5.5492, 2.3080, 2.3425, -2.0530, 0.0, 0.0),
+    "brachioradialis": (19.490, 1.6681, 10.084, -6.5171, 0.0, 0.0),
+}
+#: Powers of ten scaling c_k in the polynomial (c1*1e-1*theta, c2*1e-3*theta^2, ...).
+_SCALE = np.array([1.0, 1e-1, 1e-3, 1e-5, 1e-7, 1e-9])
+
+#: Which Pigeon polynomial each muscle uses.
+MUSCLE_POLYNOMIAL: dict[str, str] = {
+    "BIClong": "biceps",
+    "BICshort": "biceps",
+    "BRA": "brachialis",
+    "BRD": "brachioradialis",
+    "TRIlong": "triceps",
+    "TRIlat": "triceps",
+    "TRImed": "triceps",
+}
+
+#: Pigeon et al. (1996) constant shoulder moment arms, m (0 for the others).
+PIGEON_SHOULDER_MOMENT_ARM_M: dict[str, float] = {
+    "BIClong": 0.02921,
+    "BICshort": 0.02921,
+    "TRIlong": -0.02540,
+}
+
+#: Reference pose (shoulder, elbow), rad.
+REFERENCE_Q_RAD: tuple[float, float] = (0.0, math.pi / 2)
+
+#: Muscle-tendon length at the reference pose, m. arm26 muscles: OpenSim 4.6
+#: ``Muscle.getLength`` on arm26.osim at shoulder 0, elbow 90 deg (rounded to 1 um). BRD:
+#: l_opt + l_ts of Holzbaur et al. (2005), 0.173 + 0.133 m.
+REFERENCE_LENGTH_M: dict[str, float] = {
+    "BIClong": 0.373656,
+    "BICshort": 0.290769,
+    "BRA": 0.122367,
+    "BRD": 0.306,
+    "TRIlong": 0.312263,
+    "TRIlat": 0.201265,
+    "TRImed": 0.188892,
+}
+
+#: Range of elbow angles Pigeon's polynomials were fitted on, rad.
+ELBOW_RANGE_RAD: tuple[float, float] = (0.0, math.radians(130.0))
+_RANGE_TOLERANCE_RAD = math.radians(1.0)
+
+
+def _scaled_coefficients(polynomial: str) -> np.ndarray:
+    return np.asarray(PIGEON_ELBOW_COEFFICIENTS[polynomial]) * _SCALE
+
+
+def pigeon_elbow_moment_arm_m(polynomial: str, elbow_rad: np.ndarray) -> np.ndarray:
+    """Pigeon (1996) elbow moment arm of one muscle group.
+
+    Parameters
+    ----------
+    polynomial : {"biceps", "triceps", "brachialis", "brachioradialis"}
+    elbow_rad : array_like
+        Elbow flexion, rad (0 = full extension).
+
+    Returns
+    -------
+    numpy.ndarray
+        Moment arm, m, positive = flexor; same shape as ``elbow_rad``.
+
+    Examples
+    --------
+    >>> round(float(pigeon_elbow_moment_arm_m("biceps", np.pi / 2)) * 1000, 1)
+    48.3
+    """
+    theta_deg = np.degrees(np.asarray(elbow_rad, dtype=float))
+    return 1e-3 * np.polynomial.polynomial.polyval(theta_deg, _scaled_coefficients(polynomial))
+
+
+@dataclass(frozen=True)
+class PigeonGeometry:
+    """Moment arms and lengths of elbow muscles from Pigeon et al. (1996).
+
+    Parameters
+    ----------
+    muscle_names : tuple of str
+        Muscles to provide, any of :data:`PAPER_MUSCLES` (default: all seven, study order).
+    reference_length_m : mapping of str to float, optional
+        Muscle-tendon length at the reference pose, m; defaults to
+        :data:`REFERENCE_LENGTH_M` for each muscle not given.
+    reference_q_rad : tuple of float
+        Reference pose (shoulder, elbow), rad; default (0, pi/2).
+
+    Raises
+    ------
+    ModelError
+        For a muscle without a Pigeon polynomial or an invalid reference length.
+    """
+
+    muscle_names: tuple[str, ...] = PAPER_MUSCLES
+    reference_length_m: Mapping[str, float] = field(default_factory=dict)
+    reference_q_rad: tuple[float, float] = REFERENCE_Q_RAD
+    coordinate_names: tuple[str, ...] = field(default=COORDINATE_NAMES, init=False)
+
+    def __post_init__(self) -> None:
+        names = tuple(self.muscle_names)
+        unknown = [n for n in names if n not in MUSCLE_POLYNOMIAL]
+        if unknown or not names:
+            raise ModelError(
+                f"expected muscles among {PAPER_MUSCLES}, found {unknown or 'none'}; "
+                "fix: the pigeon1996 geometry covers only the study's seven muscles"
+            )
+        extra = sorted(set(self.reference_length_m) - set(names))
+        if extra:
+            raise ModelError(
+                f"expected reference lengths only for {names}, found {extra}; "
+                "fix: remove them or add the muscles"
+            )
+        lengths = {n: float(self.reference_length_m.get(n, REFERENCE_LENGTH_M[n])) for n in names}
+        bad = {n: v for n, v in lengths.items() if not (math.isfinite(v) and v > 0.0)}
+        if bad:
+            raise ModelError(
+                f"expected positive reference lengths in m, found {bad}; fix: correct them"
+            )
+        q_ref = tuple(float(v) for v in self.reference_q_rad)
+        if len(q_ref) != 2 or not all(math.isfinite(v) for v in q_ref):
+            raise ModelError(
+                f"expected a finite reference pose (shoulder, elbow) in rad, found "
+                f"{self.reference_q_rad!r}; fix: give two angles"
+            )
+        object.__setattr__(self, "muscle_names", names)
+        object.__setattr__(self, "reference_length_m", lengths)
+        object.__setattr__(self, "reference_q_rad", q_ref)
+
+    @classmethod
+    def from_table(cls, table: Mapping[str, Any], muscle_names: Sequence[str]) -> PigeonGeometry:
+        """Build from a model file's ``[geometry]`` table (``kind = "pigeon1996"``).
+
+        Parameters
+        ----------
+        table : Mapping
+            Optional keys: ``reference_shoulder_elev_deg`` (default 0),
+            ``reference_elbow_flex_deg`` (default 90), ``reference_length_m`` (a table of
+            muscle name -> length in m; defaults :data:`REFERENCE_LENGTH_M`).
+        muscle_names : sequence of str
+            The model's muscles, in order.
+
+        Returns
+        -------
+        PigeonGeometry
+
+        Raises
+        ------
+        ModelError
+            For unknown keys or values that are not numbers.
+        """
+        allowed = {"kind", "reference_shoulder_elev_deg", "reference_elbow_flex_deg",
+                   "reference_length_m"}
+        unknown = sorted(set(table) - allowed)
+        if unknown:
+            raise ModelError(
+                f"expected [geometry] keys among {sorted(allowed)}, found {unknown}; "
+                "fix: check the spelling"
+            )
+        try:
+            q_ref = (
+                math.radians(float(table.get("reference_shoulder_elev_deg", 0.0))),
+                math.radians(float(table.get("reference_elbow_flex_deg", 90.0))),
+            )
+        except (TypeError, ValueError):
+            raise ModelError(
+                "expected numbers for [geometry] reference_*_deg, found "
+                f"{table.get('reference_shoulder_elev_deg')!r}, "
+                f"{table.get('reference_elbow_flex_deg')!r}; fix: give angles in degrees"
+            ) from None
+        lengths = table.get("reference_length_m", {})
+        if not isinstance(lengths, Mapping):
+            raise ModelError(
+                f"expected [geometry.reference_length_m] to be a table, found {lengths!r}; "
+                "fix: write name = length_m pairs"
+            )
+        return cls(
+            muscle_names=tuple(muscle_names), reference_length_m=dict(lengths),
+            reference_q_rad=q_ref,
+        )
+
+    def _coefficients(self) -> np.ndarray:
+        # (6, m): scaled coefficients, mm per degree^k
+        return np.stack(
+            [_scaled_coefficients(MUSCLE_POLYNOMIAL[n]) for n in self.muscle_names], axis=1
+        )
+
+    def evaluate(self, q_rad: np.ndarray, qd_rad_s: np.ndarray) -> GeometryState:
+        """Lengths, lengthening speeds and moment arms at each frame.
+
+        Parameters
+        ----------
+        q_rad : numpy.ndarray, shape (n, 2)
+            (r_shoulder_elev, r_elbow_flex), rad.
+        qd_rad_s : numpy.ndarray, shape (n, 2)
+            Their speeds, rad/s.
+
+        Returns
+        -------
+        GeometryState
+
+        Warns
+        -----
+        RangeWarning
+            When an elbow angle lies more than 1 deg outside 0..130 deg.
+        """
+        q, qd = check_joint_arrays(q_rad, qd_rad_s, len(self.coordinate_names))
+        elbow = q[:, 1]
+        low, high = ELBOW_RANGE_RAD
+        outside = (elbow < low - _RANGE_TOLERANCE_RAD) | (elbow > high + _RANGE_TOLERANCE_RAD)
+        if np.any(outside):
+            warnings.warn(
+                f"expected elbow angles within 0..130 deg (Pigeon 1996), found "
+                f"{np.degrees(elbow.min()):.1f}..{np.degrees(elbow.max()):.1f} deg in "
+                f"{int(outside.sum())} frames; the polynomials are extrapolated there",
+                RangeWarning,
+                stacklevel=2,
+            )
+        coefficients = self._coefficients()  # (6, m)
+        degree = np.arange(coefficients.shape[0])
+        theta_deg = np.degrees(elbow)
+        powers = theta_deg[:, None] ** degree  # (n, 6)
+        elbow_arm_m = 1e-3 * powers @ coefficients  # (n, m)
+
+        integral = coefficients / (degree + 1.0)[:, None]  # antiderivative coefficients
+        theta_ref_deg = math.degrees(self.reference_q_rad[1])
+        antiderivative = (theta_deg[:, None] ** (degree + 1)) @ integral
+        antiderivative_ref = (theta_ref_deg ** (degree + 1)) @ integral
+        # mm * degree -> m * rad
+        elbow_change_m = math.radians(1.0) * 1e-3 * (antiderivative - antiderivative_ref)
+
+        shoulder_arm = np.array(
+            [PIGEON_SHOULDER_MOMENT_ARM_M.get(n, 0.0) for n in self.muscle_names]
+        )
+        reference = np.array([self.reference_length_m[n] for n in self.muscle_names])
+        length_m = (
+            reference
+            - shoulder_arm * (q[:, [0]] - self.reference_q_rad[0])
+            - elbow_change_m
+        )
+        shoulder_arm_m = np.broadcast_to(shoulder_arm, elbow_arm_m.shape)
+        moment_arm_m = np.stack([shoulder_arm_m, elbow_arm_m], axis=1)  # (n, 2, m)
+        speed_m_s = -np.einsum("nkm,nk->nm", moment_arm_m, qd)
+        return GeometryState(
+            length_m=length_m,
+            lengthening_speed_m_s=speed_m_s,
+            moment_arm_m=moment_arm_m,
+            muscle_names=self.muscle_names,
+            coordinate_names=self.coordinate_names,
+        )
