@@ -1,0 +1,183 @@
+"""Trajectories as CSV: a ``time`` (or ``time_s``) column and one column per coordinate.
+
+The angle unit is written in the column names (``r_elbow_flex_deg``, ``r_elbow_flex_rad``;
+every angle column must carry the same suffix, which is stripped from the name) or given by
+the caller. Lines starting with ``#`` are comments. See ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import csv as _csv
+import os
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from armrecruit.io._text import (
+    CONVENTIONS,
+    check_time_increasing,
+    input_error,
+    parse_numeric_rows,
+    read_text,
+    show,
+)
+
+__all__ = ["CsvTable", "read_csv"]
+
+AngleUnit = Literal["deg", "rad"]
+
+_KIND = "a CSV trajectory"
+_TIME_LABELS = ("time", "time_s")
+_SUFFIXES: dict[str, AngleUnit] = {"_deg": "deg", "_rad": "rad"}
+
+
+@dataclass(frozen=True)
+class CsvTable:
+    """The content of a trajectory CSV file.
+
+    Attributes
+    ----------
+    time_s : ndarray, shape (n,)
+        Time of each row (s), strictly increasing. Read-only.
+    data : ndarray, shape (n, m)
+        Every column except time, in the file's unit. Read-only.
+    labels : tuple of str
+        The m column names, unit suffix stripped.
+    angle_unit : {"deg", "rad"} or None
+        The unit stated by the column suffixes, None when the columns carry none.
+    """
+
+    time_s: np.ndarray
+    data: np.ndarray
+    labels: tuple[str, ...]
+    angle_unit: AngleUnit | None
+
+    def __post_init__(self) -> None:
+        for key in ("time_s", "data"):
+            array = np.array(getattr(self, key), dtype=np.float64)
+            array.setflags(write=False)
+            object.__setattr__(self, key, array)
+
+
+def _unit_from_suffixes(
+    labels: list[str], path: os.PathLike[str] | str
+) -> tuple[list[str], AngleUnit | None]:
+    units = [
+        next((u for s, u in _SUFFIXES.items() if lab.lower().endswith(s)), None) for lab in labels
+    ]
+    if all(u is None for u in units):
+        return labels, None
+    if len(set(units)) != 1:
+        listed = ", ".join(show(lab) for lab in labels)
+        raise input_error(
+            f"the same unit suffix (_deg or _rad) on every angle column of {path}",
+            f"columns {listed}",
+            f"give every column the same suffix or none (see {CONVENTIONS})",
+        )
+    stripped = [lab[: -len("_deg")] for lab in labels]
+    return stripped, units[0]
+
+
+def _split_line(line: str, number: int, path: os.PathLike[str] | str) -> list[str]:
+    # One line at a time: a quoted field may not span lines in a trajectory file.
+    try:
+        cells = next(_csv.reader([line], strict=True), [])
+    except _csv.Error as exc:
+        raise input_error(
+            f"well-formed CSV on line {number} of {path}",
+            f"{exc}",
+            "check the quotes on that line",
+        ) from None
+    return cells
+
+
+def read_csv(path: str | os.PathLike[str]) -> CsvTable:
+    """Read a trajectory CSV file (comma separated, header row first).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file. Its first non-comment line holds the column names, one of them ``time``
+        or ``time_s`` (seconds); every other column is a coordinate.
+
+    Returns
+    -------
+    CsvTable
+        Time (s), data (file unit), names without suffix, and the suffix unit (or None).
+
+    Raises
+    ------
+    InputError
+        The file is missing, empty, binary or not UTF-8; it has no time column, duplicated
+        or empty names, mixed unit suffixes; a row is short or long, a cell is not a finite
+        number, or time is not strictly increasing. The message names the line (and column).
+    """
+    path, text = read_text(path, _KIND)
+    numbered = [
+        (i + 1, line)
+        for i, line in enumerate(text.splitlines())
+        if line.strip() and not line.lstrip().startswith("#")
+    ]
+    if not numbered:
+        raise input_error(
+            f"a header row of column names in {path}", "only comments", "add the header row"
+        )
+    parsed = [_split_line(line, number, path) for number, line in numbered]
+    header_line = numbered[0][0]
+    columns = [cell.strip() for cell in parsed[0]]
+    time_hits = [i for i, c in enumerate(columns) if c.lower() in _TIME_LABELS]
+    if len(time_hits) != 1:
+        raise input_error(
+            f"exactly one 'time' or 'time_s' column (seconds) on line {header_line} of {path}",
+            f"{len(time_hits)} among {', '.join(show(c) for c in columns)}",
+            "name the time column 'time' or 'time_s'",
+        )
+    if len(columns) < 2:
+        raise input_error(
+            f"at least one coordinate column besides time on line {header_line} of {path}",
+            "only time",
+            "export the coordinates together with time",
+        )
+    if any(not c for c in columns) or len(set(columns)) != len(columns):
+        raise input_error(
+            f"unique, non-empty column names on line {header_line} of {path}",
+            ", ".join(show(c) for c in columns),
+            "name every column once",
+        )
+    rows: list[list[str]] = []
+    line_numbers: list[int] = []
+    for (line, _), cells in zip(numbered[1:], parsed[1:], strict=True):
+        if len(cells) != len(columns):
+            kind = "short" if len(cells) < len(columns) else "long"
+            raise input_error(
+                f"{len(columns)} cells (one per column name) on line {line} of {path}",
+                f"{len(cells)} (a {kind} row)",
+                "repair or remove that row (a truncated or hand-edited file?)",
+            )
+        rows.append([cell.strip() for cell in cells])
+        line_numbers.append(line)
+    if not rows:
+        raise input_error(
+            f"numeric rows after the header (line {header_line}) of {path}",
+            "none",
+            "export the trajectory again",
+        )
+    values = parse_numeric_rows(rows, line_numbers, columns, path)
+    time_column = time_hits[0]
+    time_s = np.ascontiguousarray(values[:, time_column])
+    check_time_increasing(time_s, line_numbers, path)
+    keep = [i for i in range(len(columns)) if i != time_column]
+    labels, unit = _unit_from_suffixes([columns[i] for i in keep], path)
+    if len(set(labels)) != len(labels):
+        raise input_error(
+            f"unique column names once the unit suffix is stripped in {path}",
+            ", ".join(show(c) for c in labels),
+            "name every column once",
+        )
+    return CsvTable(
+        time_s=time_s,
+        data=np.ascontiguousarray(values[:, keep]),
+        labels=tuple(labels),
+        angle_unit=unit,
+    )

@@ -1,0 +1,238 @@
+"""OpenSim's low-pass filter of coordinates, reproduced with scipy.
+
+OpenSim's InverseDynamicsTool and AnalyzeTool (static optimization) filter coordinates as
+``Storage.pad(N // 2)`` followed by ``Storage.lowpassIIR(cutoff)``:
+
+1. pad ``N // 2`` samples at each end by odd reflection about the end value
+   (``2 x[0] - x[i]``), which keeps value and slope continuous at the ends;
+2. a 3rd-order Butterworth low-pass designed by the bilinear transform with pre-warping
+   (``scipy.signal.butter(3, cutoff / (fs / 2))``);
+3. run forward, then backward over the padded record (``scipy.signal.sosfiltfilt`` with
+   ``padlen=0``, the padding being OpenSim's): zero phase, effective order 6, and the
+   -3 dB point of one pass becomes the -6 dB point of the pair. **The cutoff is not
+   corrected for the double pass** (as in OpenSim), so the gain at ``cutoff_hz`` is 1/2,
+   not 1/sqrt(2).
+
+Start-up: each pass starts in the steady state of its first sample (scipy's ``sosfilt_zi``
+scaled by it). OpenSim's recursion copies the first three samples of each pass unfiltered,
+which is the steady state of a constant signal, so the two nearly agree: on OpenSim's
+tutorial motion at 6 Hz within 7.2e-6 rad (last frames) and ~1e-6 rad in the middle
+(``tests/kinematics``). Starting from rest instead (``lfilter`` with a zero state) leaves a
+start-up transient proportional to the padded end values: 1.6e-4 rad at the last frame.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import signal
+
+from armrecruit.errors import InputError
+
+__all__ = [
+    "BUTTERWORTH_ORDER",
+    "MIN_FILTER_FRAMES",
+    "UNIFORM_TOLERANCE",
+    "filter_padded_opensim",
+    "lowpass_opensim",
+    "pad_odd_reflection",
+    "uniform_sample_rate_hz",
+]
+
+BUTTERWORTH_ORDER = 3
+# At least two samples per state of the 3rd-order recursion, so each pass sees more data than
+# start-up; and odd reflection of N // 2 samples needs N >= 2 anyway.
+MIN_FILTER_FRAMES = 2 * BUTTERWORTH_ORDER
+# Uniform sampling: each step may differ from the median step by this fraction of the largest
+# |time| (or of the duration, if larger). Files print time with a fixed number of digits
+# (OpenSim: 8 decimals, so steps of 1/120 s read 0.00833333 or 0.00833334, a 1.2e-6 relative
+# step difference); a relative-to-step tolerance would refuse OpenSim's own files.
+UNIFORM_TOLERANCE = 1e-6
+
+
+def uniform_sample_rate_hz(time_s: np.ndarray) -> float:
+    """Sampling rate of uniformly sampled time stamps.
+
+    Parameters
+    ----------
+    time_s : ndarray, shape (n,)
+        Strictly increasing time (s), n >= 2.
+
+    Returns
+    -------
+    float
+        ``(n - 1) / (t[-1] - t[0])`` (Hz).
+
+    Raises
+    ------
+    InputError
+        Fewer than two frames, or a step differs from the median step by more than
+        ``UNIFORM_TOLERANCE`` x max(|t|, duration); the message names the first such step.
+    """
+    time_s = np.asarray(time_s, dtype=np.float64)
+    if time_s.ndim != 1 or time_s.size < 2:
+        raise InputError(
+            f"expected at least 2 time stamps to find a sampling rate; found shape "
+            f"{time_s.shape}; fix: give a longer trajectory"
+        )
+    duration_s = float(time_s[-1] - time_s[0])
+    # the median step, so that one gap is reported as that gap, not as every other step
+    median_dt_s = float(np.median(np.diff(time_s)))
+    tolerance_s = UNIFORM_TOLERANCE * max(float(np.max(np.abs(time_s))), duration_s)
+    deviation_s = np.abs(np.diff(time_s) - median_dt_s)
+    bad = np.flatnonzero(deviation_s > tolerance_s)
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(
+            f"expected uniform sampling for the low-pass filter (steps {median_dt_s:.6g} s "
+            f"within {tolerance_s:.2g} s); found a step of {time_s[i + 1] - time_s[i]:.6g} s "
+            f"from t = {time_s[i]:.6g} s to {time_s[i + 1]:.6g} s ({bad.size} such step(s)); "
+            "fix: resample the trajectory uniformly or run without --lowpass"
+        )
+    return (time_s.size - 1) / duration_s
+
+
+def pad_odd_reflection(values: np.ndarray, n_pad: int) -> np.ndarray:
+    """Pad ``n_pad`` samples at each end by odd reflection about the end values.
+
+    ``pre[i] = 2 x[0] - x[n_pad - i]`` and ``post[i] = 2 x[-1] - x[-2 - i]``: OpenSim's
+    ``Storage.pad``. Applied to time stamps it extends a uniform grid.
+
+    Parameters
+    ----------
+    values : ndarray, shape (n,) or (n, k)
+        Samples, time on axis 0, ``n > n_pad``.
+    n_pad : int
+        Samples added at each end, ``0 <= n_pad < n``.
+
+    Returns
+    -------
+    ndarray, shape (n + 2 n_pad,) or (n + 2 n_pad, k)
+        The padded samples; the original ones sit at ``[n_pad : n_pad + n]``.
+
+    Raises
+    ------
+    InputError
+        ``n_pad`` is negative or not smaller than the number of samples.
+    """
+    values = np.asarray(values, dtype=np.float64)
+    n = values.shape[0]
+    if not 0 <= n_pad < n:
+        raise InputError(
+            f"expected 0 <= n_pad < {n} (the number of samples); found n_pad = {n_pad}; "
+            "fix: pad at most n - 1 samples"
+        )
+    pre = 2.0 * values[0] - values[n_pad:0:-1]
+    post = 2.0 * values[-1] - values[-2 : -2 - n_pad : -1]
+    return np.concatenate([pre, values, post], axis=0)
+
+
+def _check_filter_input(values: np.ndarray, sample_rate_hz: float, cutoff_hz: float) -> None:
+    if not np.isfinite(sample_rate_hz) or sample_rate_hz <= 0.0:
+        raise InputError(
+            f"expected a positive finite sample rate; found {sample_rate_hz!r} Hz; "
+            "fix: check the time column"
+        )
+    nyquist_hz = 0.5 * sample_rate_hz
+    if not (np.isfinite(cutoff_hz) and 0.0 < cutoff_hz < nyquist_hz):
+        raise InputError(
+            f"expected a low-pass cutoff between 0 and the Nyquist frequency {nyquist_hz:g} Hz "
+            f"(half of {sample_rate_hz:g} Hz); found {cutoff_hz!r} Hz; fix: pass a cutoff such "
+            "as --lowpass 6"
+        )
+    if values.ndim not in (1, 2) or values.shape[0] < MIN_FILTER_FRAMES:
+        raise InputError(
+            f"expected at least {MIN_FILTER_FRAMES} frames (time on axis 0) to low-pass "
+            f"filter; found shape {values.shape}; fix: give a longer trajectory or run "
+            "without --lowpass"
+        )
+    if not np.all(np.isfinite(values)):
+        raise InputError(
+            "expected finite values to filter; found NaN or inf; fix: fill missing samples"
+        )
+
+
+def filter_padded_opensim(
+    values: np.ndarray, *, sample_rate_hz: float, cutoff_hz: float
+) -> np.ndarray:
+    """Pad as OpenSim does and filter forward and backward; keep the padded frames.
+
+    The padded, filtered record is what OpenSim fits its splines to, so derivatives at the
+    first and last original frames see filtered neighbours instead of an end condition.
+
+    Parameters
+    ----------
+    values : ndarray, shape (n,) or (n, k)
+        Uniformly sampled values, time on axis 0, ``n >= MIN_FILTER_FRAMES``.
+    sample_rate_hz : float
+        Sampling rate (Hz).
+    cutoff_hz : float
+        Cutoff of the single-pass Butterworth design (Hz), ``0 < cutoff_hz < fs / 2``.
+
+    Returns
+    -------
+    ndarray, shape (n + 2 (n // 2), ...)
+        The filtered padded record; the original frames sit at ``[n // 2 : n // 2 + n]``.
+
+    Raises
+    ------
+    InputError
+        Cutoff outside (0, Nyquist), fewer than ``MIN_FILTER_FRAMES`` frames, non-finite
+        values.
+    """
+    values = np.asarray(values, dtype=np.float64)
+    _check_filter_input(values, sample_rate_hz, cutoff_hz)
+    padded = pad_odd_reflection(values, values.shape[0] // 2)
+    sos = signal.butter(BUTTERWORTH_ORDER, cutoff_hz / (0.5 * sample_rate_hz), output="sos")
+    # padlen=0: the padding is OpenSim's, done above; each pass starts in the steady state
+    # of its first sample (like OpenSim, which copies its first three samples unfiltered)
+    return signal.sosfiltfilt(sos, padded, axis=0, padlen=0)
+
+
+def lowpass_opensim(values: np.ndarray, *, sample_rate_hz: float, cutoff_hz: float) -> np.ndarray:
+    """Low-pass filter as OpenSim's tools do; return only the original frames.
+
+    Odd-reflection padding of ``n // 2`` samples at each end, 3rd-order Butterworth
+    (bilinear, pre-warped) run forward and backward, each pass started in the steady state
+    of its first sample: zero phase, effective order 6, cutoff not corrected for the double
+    pass (the gain at ``cutoff_hz`` is 1/2).
+
+    Parameters
+    ----------
+    values : ndarray, shape (n,) or (n, k)
+        Uniformly sampled values (any unit), time on axis 0, ``n >= MIN_FILTER_FRAMES`` (6).
+    sample_rate_hz : float
+        Sampling rate (Hz); see :func:`uniform_sample_rate_hz`.
+    cutoff_hz : float
+        Cutoff of the single-pass design (Hz), ``0 < cutoff_hz < sample_rate_hz / 2``.
+
+    Returns
+    -------
+    ndarray, same shape as ``values``
+        Filtered values (same unit).
+
+    Raises
+    ------
+    InputError
+        Cutoff outside (0, Nyquist), fewer than 6 frames, non-finite values.
+
+    References
+    ----------
+    OpenSim 4 source, ``Storage::pad``, ``Storage::lowpassIIR`` and ``Signal::LowpassIIR``
+    (https://github.com/opensim-org/opensim-core, OpenSim/Common/Storage.cpp, Signal.cpp).
+    Winter, D. A. (2009). Biomechanics and Motor Control of Human Movement, 4th ed., ch. 3
+    (double-pass Butterworth and its cutoff).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(121) / 120.0
+    >>> smooth = lowpass_opensim(np.sin(2 * np.pi * t), sample_rate_hz=120.0, cutoff_hz=6.0)
+    >>> bool(np.max(np.abs(smooth - np.sin(2 * np.pi * t))) < 1e-2)
+    True
+    """
+    values = np.asarray(values, dtype=np.float64)
+    _check_filter_input(values, sample_rate_hz, cutoff_hz)
+    n = values.shape[0]
+    n_pad = n // 2
+    filtered = filter_padded_opensim(values, sample_rate_hz=sample_rate_hz, cutoff_hz=cutoff_hz)
+    return filtered[n_pad : n_pad + n].copy()
