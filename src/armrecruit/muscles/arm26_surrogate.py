@@ -1,0 +1,276 @@
+"""A fast surrogate of OpenSim's arm26 muscle geometry (lengths and moment arms).
+
+The coefficients in ``muscles/data/arm26_geometry.npz`` were fitted by
+``armrecruit fit-geometry arm26.osim`` (:mod:`armrecruit.opensim_tools.fit_geometry`; method,
+residuals and provenance in ``docs/geometry_fit.md`` and ``arm26_geometry_fit.json``). Each
+muscle's length and each of its two moment arms is a separate fit of OpenSim's values
+(``Muscle.getLength`` and ``Muscle.computeMomentArm``, not ``-dL/dq``: for the wrapping
+TRIlong and BIClong they differ by up to several mm), stored as
+
+.. math:: f(q_1, q_2) = \\sum_c u_c(q_1)\\, v_c(q_2),
+
+with every :math:`u_c`, :math:`v_c` a piecewise cubic; :math:`u_c` may jump where OpenSim's
+wrapping jumps. The lengthening speed is, by default, :math:`\\dot L = -\\sum_j r_j \\dot q_j`
+from the moment-arm fits: that is what OpenSim 4.6's ``getLengtheningSpeed`` returns (checked
+against it in ``tests/validation/test_arm26_geometry_opensim.py``; for TRIlong and BIClong it
+differs from :math:`(\\partial L/\\partial q) \\cdot \\dot q`). ``speed_from="length_gradient"``
+gives the chain rule on the length fit instead (the exact time derivative of ``length_m``).
+
+Coordinates: ``("r_shoulder_elev", "r_elbow_flex")``; muscles in arm26's order
+``("TRIlong", "TRIlat", "TRImed", "BIClong", "BICshort", "BRA")``. Poses outside the
+fitted ranges (shoulder -90..180 deg, elbow 0..130 deg) are clipped to the range, with a
+:class:`~armrecruit.errors.RangeWarning` naming the frames.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from scipy.interpolate import PPoly
+
+from armrecruit.errors import ModelError, RangeWarning
+from armrecruit.muscles.geometry import GeometryState, check_joint_arrays
+
+__all__ = ["ARM26_MUSCLE_NAMES", "Arm26SurrogateGeometry"]
+
+#: arm26's muscles in the model file's order.
+ARM26_MUSCLE_NAMES: tuple[str, ...] = (
+    "TRIlong",
+    "TRIlat",
+    "TRImed",
+    "BIClong",
+    "BICshort",
+    "BRA",
+)
+_DATA_FILE = "arm26_geometry.npz"
+_FORMAT_VERSION = 1
+# Angles this close outside the range (rad) are rounding, not a pose outside it.
+_RANGE_SLACK_RAD = 1e-9
+_N_FRAMES_NAMED = 5
+
+
+@dataclass(frozen=True)
+class Arm26SurrogateGeometry:
+    """Muscle geometry of OpenSim's arm26 from fitted separable piecewise cubics.
+
+    Build it with :meth:`from_package_data` (the shipped fit) or :meth:`from_npz`.
+
+    Attributes
+    ----------
+    muscle_names : tuple of str
+        The m muscles (arm26's order).
+    coordinate_names : tuple of str
+        ``("r_shoulder_elev", "r_elbow_flex")``.
+    q_min_rad, q_max_rad : numpy.ndarray, shape (2,)
+        The fitted coordinate ranges, rad.
+    speed_from : {"moment_arm", "length_gradient"}
+        Lengthening speed as ``-r . qd`` (OpenSim's, default) or ``(dL/dq) . qd``.
+    """
+
+    muscle_names: tuple[str, ...]
+    coordinate_names: tuple[str, ...]
+    q_min_rad: np.ndarray
+    q_max_rad: np.ndarray
+    _u: PPoly = field(repr=False, compare=False)
+    _du: PPoly = field(repr=False, compare=False)
+    _v: PPoly = field(repr=False, compare=False)
+    _dv: PPoly = field(repr=False, compare=False)
+    # Columns are sorted by output key (quantity * m + muscle, quantity 0 = length, 1, 2 =
+    # moment arm about q1, q2); column products are summed per key with np.add.reduceat.
+    _starts: np.ndarray = field(repr=False, compare=False)
+    _keys: np.ndarray = field(repr=False, compare=False)
+    speed_from: Literal["moment_arm", "length_gradient"] = "moment_arm"
+
+    @classmethod
+    def from_package_data(cls) -> Arm26SurrogateGeometry:
+        """The fit shipped with armrecruit (read once, then cached).
+
+        Returns
+        -------
+        Arm26SurrogateGeometry
+        """
+        return _package_geometry()
+
+    @classmethod
+    def from_npz(
+        cls,
+        path: str | Path,
+        *,
+        speed_from: Literal["moment_arm", "length_gradient"] = "moment_arm",
+    ) -> Arm26SurrogateGeometry:
+        """Load a fit written by :func:`armrecruit.opensim_tools.fit_geometry.fit_geometry`.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The ``.npz`` file.
+        speed_from : {"moment_arm", "length_gradient"}, optional
+            How the lengthening speed is computed (see the class).
+
+        Returns
+        -------
+        Arm26SurrogateGeometry
+
+        Raises
+        ------
+        ModelError
+            If the file is not a geometry fit of a known format.
+        """
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {key: data[key] for key in data.files}
+        except (OSError, ValueError) as exc:
+            raise ModelError(
+                f"expected a geometry fit .npz, found an unreadable file {path} ({exc}); "
+                "fix: regenerate it with 'armrecruit fit-geometry arm26.osim'"
+            ) from exc
+        version = int(arrays.get("format_version", -1))
+        if speed_from not in ("moment_arm", "length_gradient"):
+            raise ModelError(
+                f"expected speed_from 'moment_arm' or 'length_gradient', found {speed_from!r}; "
+                "fix: pass one of those"
+            )
+        if version != _FORMAT_VERSION:
+            raise ModelError(
+                f"expected geometry fit format {_FORMAT_VERSION}, found {version} in {path}; "
+                "fix: regenerate it with 'armrecruit fit-geometry arm26.osim'"
+            )
+        muscles = tuple(str(name) for name in arrays["muscle_names"])
+        coordinates = tuple(str(name) for name in arrays["coordinate_names"])
+        column = arrays["column_quantity"] * len(muscles) + arrays["column_muscle"]
+        order = np.argsort(column, kind="stable")
+        keys, starts = np.unique(column[order], return_index=True)
+        u = PPoly(arrays["q1_coefficients"][:, :, order], arrays["q1_breakpoints_rad"])
+        v = PPoly(arrays["q2_coefficients"][:, :, order], arrays["q2_breakpoints_rad"])
+        return cls(
+            muscle_names=muscles,
+            coordinate_names=coordinates,
+            q_min_rad=np.asarray(arrays["q_min_rad"], dtype=float),
+            q_max_rad=np.asarray(arrays["q_max_rad"], dtype=float),
+            speed_from=speed_from,
+            _u=u,
+            _du=u.derivative(),
+            _v=v,
+            _dv=v.derivative(),
+            _starts=starts,
+            _keys=keys,
+        )
+
+    def _clip(self, q: np.ndarray) -> np.ndarray:
+        outside = np.any(
+            (q < self.q_min_rad - _RANGE_SLACK_RAD) | (q > self.q_max_rad + _RANGE_SLACK_RAD),
+            axis=1,
+        )
+        if np.any(outside):
+            frames = np.flatnonzero(outside)
+            named = ", ".join(str(i) for i in frames[:_N_FRAMES_NAMED])
+            more = ", ..." if frames.size > _N_FRAMES_NAMED else ""
+            low = np.degrees(self.q_min_rad).round(1).tolist()
+            high = np.degrees(self.q_max_rad).round(1).tolist()
+            warnings.warn(
+                f"expected angles within the fitted ranges {low}..{high} deg, found "
+                f"{frames.size} frames outside (frames {named}{more}); they are clipped to "
+                "the range",
+                RangeWarning,
+                stacklevel=3,
+            )
+        return np.clip(q, self.q_min_rad, self.q_max_rad)
+
+    def evaluate(self, q_rad: np.ndarray, qd_rad_s: np.ndarray) -> GeometryState:
+        """Lengths, lengthening speeds and moment arms at each frame.
+
+        Parameters
+        ----------
+        q_rad : numpy.ndarray, shape (n, 2)
+            Shoulder elevation and elbow flexion, rad.
+        qd_rad_s : numpy.ndarray, shape (n, 2)
+            Their speeds, rad/s.
+
+        Returns
+        -------
+        GeometryState
+            ``moment_arm_m`` of shape (n, 2, 6), OpenSim's ``computeMomentArm`` sign.
+
+        Raises
+        ------
+        InputError
+            If the arrays are not (n, 2), differ in shape or hold non-finite values.
+
+        Warns
+        -----
+        RangeWarning
+            If some frames lie outside the fitted ranges; they are clipped to the range
+            (moment arms and ``dL/dq`` of the nearest pose inside, speeds ``qd`` kept).
+        """
+        q, qd = check_joint_arrays(q_rad, qd_rad_s, len(self.coordinate_names))
+        q = self._clip(q)
+        m = len(self.muscle_names)
+        u = self._u(q[:, 0])
+        v = self._v(q[:, 1])
+        values = self._sum_columns(u * v, 3 * m)
+        arm = values[:, m:].reshape(-1, 2, m)
+        if self.speed_from == "length_gradient":
+            gradient = self._length_gradient(q, u, v)
+            speed = gradient[:, 0] * qd[:, :1] + gradient[:, 1] * qd[:, 1:]
+        else:
+            speed = -(arm[:, 0] * qd[:, :1] + arm[:, 1] * qd[:, 1:])
+        return GeometryState(
+            length_m=values[:, :m],
+            lengthening_speed_m_s=speed,
+            moment_arm_m=arm,
+            muscle_names=self.muscle_names,
+            coordinate_names=self.coordinate_names,
+        )
+
+    def _length_gradient(self, q: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        m = len(self.muscle_names)
+        d1 = self._sum_columns(self._du(q[:, 0]) * v, 3 * m)[:, :m]
+        d2 = self._sum_columns(u * self._dv(q[:, 1]), 3 * m)[:, :m]
+        return np.stack([d1, d2], axis=1)
+
+    def _sum_columns(self, products: np.ndarray, n_outputs: int) -> np.ndarray:
+        out = np.zeros((products.shape[0], n_outputs))
+        out[:, self._keys] = np.add.reduceat(products, self._starts, axis=1)
+        return out
+
+    def length_gradient(self, q_rad: np.ndarray) -> np.ndarray:
+        """Derivative of the length fit, ``dL/dq``, at each frame.
+
+        Parameters
+        ----------
+        q_rad : numpy.ndarray, shape (n, 2)
+            Coordinates, rad (clipped to the fitted ranges like :meth:`evaluate`).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, 2, m)
+            ``dL_i/dq_j`` at ``[:, j, i]``, m/rad. For non-wrapping muscles it equals minus
+            the moment arm; for TRIlong and BIClong it differs (see the module docstring).
+        """
+        q, _ = check_joint_arrays(q_rad, np.zeros_like(q_rad), len(self.coordinate_names))
+        q = self._clip(q)
+        return self._length_gradient(q, self._u(q[:, 0]), self._v(q[:, 1]))
+
+
+@lru_cache(maxsize=1)
+def _package_geometry() -> Arm26SurrogateGeometry:
+    source = resources.files("armrecruit.muscles").joinpath("data", _DATA_FILE)
+    with resources.as_file(source) as path:
+        if not path.is_file():
+            raise ModelError(
+                f"expected the packaged geometry fit {_DATA_FILE}, found it missing; "
+                "fix: reinstall armrecruit or run 'armrecruit fit-geometry arm26.osim'"
+            )
+        geometry = Arm26SurrogateGeometry.from_npz(path)
+    if geometry.muscle_names != ARM26_MUSCLE_NAMES:
+        raise ModelError(
+            f"expected the packaged fit to hold muscles {ARM26_MUSCLE_NAMES}, found "
+            f"{geometry.muscle_names}; fix: regenerate it from arm26.osim"
+        )
+    return geometry
