@@ -1,0 +1,142 @@
+"""Pigeon (1996) geometry: published values, calculus identities, and arm26 comparison."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from armrecruit.errors import InputError, ModelError, RangeWarning
+from armrecruit.muscles.geometry import GeometryState, MuscleGeometry
+from armrecruit.muscles.pigeon import (
+    PAPER_MUSCLES,
+    REFERENCE_LENGTH_M,
+    PigeonGeometry,
+    pigeon_elbow_moment_arm_m,
+)
+
+GEOMETRY = PigeonGeometry()
+
+
+def _grid(elbow_deg: np.ndarray, shoulder_deg: float = 0.0) -> np.ndarray:
+    return np.column_stack([np.full(elbow_deg.shape, math.radians(shoulder_deg)),
+                            np.radians(elbow_deg)])
+
+
+def test_is_a_muscle_geometry_with_paper_muscles() -> None:
+    assert isinstance(GEOMETRY, MuscleGeometry)
+    assert GEOMETRY.muscle_names == PAPER_MUSCLES
+    assert GEOMETRY.coordinate_names == ("r_shoulder_elev", "r_elbow_flex")
+
+
+def test_sanity_values_at_90_deg() -> None:
+    # parameters.md: biceps ~48 mm, brachioradialis ~69 mm at 90 deg
+    np.testing.assert_allclose(pigeon_elbow_moment_arm_m("biceps", math.pi / 2), 0.0483, atol=5e-4)
+    np.testing.assert_allclose(
+        pigeon_elbow_moment_arm_m("brachioradialis", math.pi / 2), 0.0687, atol=5e-4
+    )
+    np.testing.assert_allclose(pigeon_elbow_moment_arm_m("biceps", 0.0), 0.01466, rtol=1e-12)
+    np.testing.assert_allclose(pigeon_elbow_moment_arm_m("triceps", 0.0), -0.023287, rtol=1e-12)
+
+
+def test_shapes_signs_and_reference_lengths() -> None:
+    q = _grid(np.linspace(0, 130, 27))
+    state = GEOMETRY.evaluate(q, np.zeros_like(q))
+    assert isinstance(state, GeometryState)
+    assert state.moment_arm_m.shape == (27, 2, 7)
+    elbow = state.moment_arm_m[:, 1, :]
+    flexors = [PAPER_MUSCLES.index(n) for n in ("BIClong", "BICshort", "BRA", "BRD")]
+    extensors = [PAPER_MUSCLES.index(n) for n in ("TRIlong", "TRIlat", "TRImed")]
+    assert np.all(elbow[:, flexors] > 0) and np.all(elbow[:, extensors] < 0)
+    shoulder = state.moment_arm_m[0, 0, :]
+    np.testing.assert_allclose(shoulder, [0.02921, 0.02921, 0, 0, -0.0254, 0, 0])
+    np.testing.assert_array_equal(state.lengthening_speed_m_s, 0.0)
+    ref = GEOMETRY.evaluate(np.array([[0.0, math.pi / 2]]), np.zeros((1, 2)))
+    np.testing.assert_allclose(ref.length_m[0], [REFERENCE_LENGTH_M[n] for n in PAPER_MUSCLES],
+                               rtol=1e-15)
+
+
+def test_moment_arm_is_minus_length_derivative() -> None:
+    q = _grid(np.linspace(2, 128, 20), shoulder_deg=15.0)
+    h = 1e-6
+    for k in range(2):
+        step = np.zeros(2)
+        step[k] = h
+        plus = GEOMETRY.evaluate(q + step, np.zeros_like(q)).length_m
+        minus = GEOMETRY.evaluate(q - step, np.zeros_like(q)).length_m
+        arm = GEOMETRY.evaluate(q, np.zeros_like(q)).moment_arm_m[:, k, :]
+        np.testing.assert_allclose(-(plus - minus) / (2 * h), arm, atol=1e-9)
+
+
+def test_lengthening_speed_is_length_rate() -> None:
+    t = np.linspace(0, 1, 2001)
+    q = np.column_stack([0.3 * np.sin(2 * t), 0.2 + 1.8 * t**2])
+    qd = np.column_stack([0.6 * np.cos(2 * t), 3.6 * t])
+    state = GEOMETRY.evaluate(q, qd)
+    rate = np.gradient(state.length_m, t, axis=0, edge_order=2)
+    np.testing.assert_allclose(state.lengthening_speed_m_s[5:-5], rate[5:-5], atol=5e-7)
+
+
+def test_range_warning_outside_fitted_range() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        GEOMETRY.evaluate(_grid(np.array([-0.5, 130.5])), np.zeros((2, 2)))  # within 1 deg
+    with pytest.warns(RangeWarning, match="0..130 deg"):
+        GEOMETRY.evaluate(_grid(np.array([10.0, 140.0])), np.zeros((2, 2)))
+
+
+def test_invalid_inputs() -> None:
+    with pytest.raises(InputError, match="q_rad of shape"):
+        GEOMETRY.evaluate(np.zeros((3, 3)), np.zeros((3, 3)))
+    with pytest.raises(InputError, match="finite"):
+        GEOMETRY.evaluate(np.full((1, 2), np.nan), np.zeros((1, 2)))
+    with pytest.raises(ModelError, match="study's seven muscles"):
+        PigeonGeometry(muscle_names=("DELT1",))
+    with pytest.raises(ModelError, match="positive reference lengths"):
+        PigeonGeometry(reference_length_m={"BRA": -1.0})
+    with pytest.raises(ModelError, match="keys among"):
+        PigeonGeometry.from_table({"kind": "pigeon1996", "reference_elbow_deg": 90}, ["BRA"])
+
+
+def test_from_table_reference_pose_moves_lengths() -> None:
+    geometry = PigeonGeometry.from_table(
+        {"kind": "pigeon1996", "reference_elbow_flex_deg": 60.0,
+         "reference_length_m": {"BRA": 0.13}},
+        ["BRA", "BRD"],
+    )
+    state = geometry.evaluate(np.array([[0.0, math.radians(60.0)]]), np.zeros((1, 2)))
+    np.testing.assert_allclose(state.length_m[0], [0.13, REFERENCE_LENGTH_M["BRD"]])
+
+
+@pytest.mark.opensim
+def test_reference_lengths_are_arm26_lengths_at_reference_pose(arm26) -> None:
+    length, _, _ = arm26.path_state(np.array([[0.0, math.pi / 2]]), np.zeros((1, 2)))
+    for j, name in enumerate(arm26.muscle_names):
+        np.testing.assert_allclose(REFERENCE_LENGTH_M[name], length[0, j], atol=1e-6)
+
+
+@pytest.mark.opensim
+def test_moment_arms_against_arm26(arm26) -> None:
+    """Same sign everywhere; magnitudes within the differences reported in docs/muscles.md."""
+    elbow_deg = np.arange(0.0, 131.0, 5.0)
+    q = _grid(elbow_deg)
+    osim_length, _, osim_arm = arm26.path_state(q, np.zeros_like(q))
+    names = list(arm26.muscle_names)
+    geometry = PigeonGeometry(muscle_names=tuple(names))
+    state = geometry.evaluate(q, np.zeros_like(q))
+    ours = state.moment_arm_m
+    # integrated lengths stay within 7 mm of arm26's paths over 0..130 deg (measured 6.4, BRA)
+    assert np.abs(state.length_m - osim_length).max() < 7e-3
+    assert np.all(np.sign(ours[:, 1, :]) == np.sign(osim_arm[:, 1, :]))
+    elbow_difference_mm = np.abs(ours[:, 1, :] - osim_arm[:, 1, :]) * 1e3
+    # measured maxima (mm): TRI* 3.7 (130 deg), BIC 5.3 (0 deg), BRA 9.7 (0 deg); the
+    # bounds leave ~0.5 mm so that a changed coefficient or unit slip fails
+    bounds_mm = {"TRIlong": 4.2, "TRIlat": 4.2, "TRImed": 4.2, "BIClong": 5.8,
+                 "BICshort": 5.8, "BRA": 10.2}
+    for j, name in enumerate(names):
+        assert elbow_difference_mm[:, j].max() < bounds_mm[name], name
+    shoulder_mm = {n: (ours[0, 0, j] * 1e3, osim_arm[0, 0, j] * 1e3) for j, n in enumerate(names)}
+    assert shoulder_mm["BIClong"][0] > 0 and shoulder_mm["BIClong"][1] > 0
+    assert shoulder_mm["TRIlong"][0] < 0 and shoulder_mm["TRIlong"][1] < 0
