@@ -33,19 +33,37 @@ _LAZY: dict[str, str] = {
     "inverse_dynamics": "armrecruit.dynamics.inverse",
     "compute_joint_moments": "armrecruit.pipeline",
     "analyze": "armrecruit.pipeline",
-    "reproduce": "armrecruit.pipeline",
+    "reproduce": "armrecruit.study",
+    "ReproductionResult": "armrecruit.study",
+    "AnalysisResult": "armrecruit.pipeline",
+    "CaseResult": "armrecruit.pipeline",
+    "MomentsResult": "armrecruit.pipeline",
 }
 
 __all__ = [
+    "AnalysisResult",
+    "ArmModel",
     "ArmRecruitError",
     "ArmRecruitWarning",
+    "CaseResult",
     "ConvergenceError",
     "InputError",
+    "JointMoments",
+    "Kinematics",
     "ModelError",
+    "MomentsResult",
     "OptionalDependencyError",
     "RangeWarning",
+    "ReproductionResult",
+    "Trajectory",
     "__version__",
-    *_LAZY,
+    "analyze",
+    "compute_joint_moments",
+    "compute_kinematics",
+    "inverse_dynamics",
+    "load_model",
+    "read_trajectory",
+    "reproduce",
 ]
 
 
@@ -66,4 +84,11 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from armrecruit.io.trajectory import Trajectory, read_trajectory
     from armrecruit.kinematics.derivatives import Kinematics, compute_kinematics
     from armrecruit.model.model import ArmModel, load_model
-    from armrecruit.pipeline import analyze, compute_joint_moments, reproduce
+    from armrecruit.pipeline import (
+        AnalysisResult,
+        CaseResult,
+        MomentsResult,
+        analyze,
+        compute_joint_moments,
+    )
+    from armrecruit.study import ReproductionResult, reproduce

@@ -1,0 +1,115 @@
+"""The study's Table 2 next to ours: average and maximum muscle force per load.
+
+The study's figures include passive force, so they are compared with our cases *with*
+passive force. Differences are ours minus the study's, in newtons and in percent of the
+study's value.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from armrecruit.analysis.paper import PAPER_TABLE2, Table2Entry
+from armrecruit.analysis.recruitment import CaseRecruitment
+
+__all__ = ["TABLE2_COLUMNS", "compare_table2", "table2_agreement"]
+
+TABLE2_COLUMNS = (
+    "muscle",
+    "load_kg",
+    "paper_avg_force_n",
+    "ours_avg_force_n",
+    "avg_diff_n",
+    "avg_diff_pct",
+    "paper_max_force_n",
+    "ours_max_force_n",
+    "max_diff_n",
+    "max_diff_pct",
+)
+
+
+def _percent(diff: float, reference: float) -> float:
+    return 100.0 * diff / reference if reference != 0.0 else math.nan
+
+
+def compare_table2(
+    recruitment: Sequence[CaseRecruitment],
+    *,
+    table: Sequence[Table2Entry] = PAPER_TABLE2,
+) -> list[dict[str, Any]]:
+    """One row per Table 2 entry: the study's force, ours (passive cases) and the difference.
+
+    Parameters
+    ----------
+    recruitment : sequence of CaseRecruitment
+        Our cases; only those with passive force are used. A load or muscle we did not run
+        gives NaN for ours and the differences.
+    table : sequence of Table2Entry
+        Defaults to the study's Table 2.
+
+    Returns
+    -------
+    list of dict
+        Keys :data:`TABLE2_COLUMNS`, in the table's order.
+    """
+    ours: dict[tuple[str, float], tuple[float, float]] = {}
+    for case in recruitment:
+        if not case.passive:
+            continue
+        for i, name in enumerate(case.muscle_names):
+            ours[(name, case.load_kg)] = (float(case.avg_force_n[i]), float(case.peak_force_n[i]))
+    rows = []
+    for entry in table:
+        avg, peak = ours.get((entry.muscle, entry.load_kg), (math.nan, math.nan))
+        rows.append(
+            {
+                "muscle": entry.muscle,
+                "load_kg": entry.load_kg,
+                "paper_avg_force_n": entry.avg_force_n,
+                "ours_avg_force_n": avg,
+                "avg_diff_n": avg - entry.avg_force_n,
+                "avg_diff_pct": _percent(avg - entry.avg_force_n, entry.avg_force_n),
+                "paper_max_force_n": entry.max_force_n,
+                "ours_max_force_n": peak,
+                "max_diff_n": peak - entry.max_force_n,
+                "max_diff_pct": _percent(peak - entry.max_force_n, entry.max_force_n),
+            }
+        )
+    return rows
+
+
+def table2_agreement(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
+    """Overall agreement of a :func:`compare_table2` table.
+
+    Returns
+    -------
+    dict
+        ``median_abs_avg_diff_pct``, ``median_abs_max_diff_pct`` (percent) and
+        ``rms_avg_diff_n``, ``rms_max_diff_n`` (N) over the entries we computed; NaN when
+        none was.
+    """
+    avg = np.array([row["avg_diff_n"] for row in rows], dtype=float)
+    peak = np.array([row["max_diff_n"] for row in rows], dtype=float)
+    avg_pct = np.array([row["avg_diff_pct"] for row in rows], dtype=float)
+    peak_pct = np.array([row["max_diff_pct"] for row in rows], dtype=float)
+    done = np.isfinite(avg)
+    if not done.any():
+        return dict.fromkeys(
+            (
+                "median_abs_avg_diff_pct",
+                "median_abs_max_diff_pct",
+                "rms_avg_diff_n",
+                "rms_max_diff_n",
+            ),
+            math.nan,
+        )
+    return {
+        "median_abs_avg_diff_pct": float(np.median(np.abs(avg_pct[done]))),
+        "median_abs_max_diff_pct": float(np.median(np.abs(peak_pct[done]))),
+        "rms_avg_diff_n": float(np.sqrt(np.mean(avg[done] ** 2))),
+        "rms_max_diff_n": float(np.sqrt(np.mean(peak[done] ** 2))),
+    }

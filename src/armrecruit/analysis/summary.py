@@ -1,0 +1,56 @@
+"""Per-case summaries of muscle forces: the form of the study's Table 2."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from armrecruit.pipeline import CaseResult
+
+__all__ = ["SUMMARY_COLUMNS", "summarize_cases"]
+
+SUMMARY_COLUMNS = (
+    "muscle",
+    "load_kg",
+    "passive",
+    "avg_force_n",
+    "max_force_n",
+    "max_activation",
+    "avg_activation",
+    "infeasible_frames",
+)
+
+
+def summarize_cases(cases: Sequence[CaseResult]) -> list[dict[str, Any]]:
+    """One row per case and muscle.
+
+    ``avg_force_n`` and ``avg_activation`` are means over the frames (the study's "Avg";
+    frames are uniformly spaced, so this equals the time average), ``max_force_n`` and
+    ``max_activation`` maxima over the frames; ``infeasible_frames`` counts the frames of
+    the case that the muscles cannot hold (same for every muscle of the case).
+    """
+    rows: list[dict[str, Any]] = []
+    for case in cases:
+        result = case.optimization
+        avg_force = result.muscle_force_n.mean(axis=0)
+        max_force = result.muscle_force_n.max(axis=0)
+        max_activation = result.activation.max(axis=0)
+        avg_activation = result.activation.mean(axis=0)
+        infeasible = int(np.count_nonzero(~result.feasible))
+        for i, muscle in enumerate(result.muscle_names):
+            rows.append(
+                {
+                    "muscle": muscle,
+                    "load_kg": case.load_kg,
+                    "passive": case.passive,
+                    "avg_force_n": float(avg_force[i]),
+                    "max_force_n": float(max_force[i]),
+                    "max_activation": float(max_activation[i]),
+                    "avg_activation": float(avg_activation[i]),
+                    "infeasible_frames": infeasible,
+                }
+            )
+    return rows

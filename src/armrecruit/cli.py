@@ -1,0 +1,350 @@
+"""Command-line interface: parses arguments and calls the pipeline, nothing else.
+
+Exit codes: 0 success; 1 the run finished but some frames were infeasible (the muscles
+cannot produce the moments; see ``frame_status.csv``); 2 bad input (one line on stderr, no
+output written); 3 an internal error (one line; ``ARMRECRUIT_DEBUG=1`` shows the traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import traceback
+import warnings
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from armrecruit.errors import ArmRecruitError, InputError, OptionalDependencyError
+
+__all__ = ["main"]
+
+PROG = "armrecruit"
+EXIT_OK, EXIT_INFEASIBLE, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit 2), as every other bad input."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise InputError(f"{message}; fix: see '{self.prog} --help'")
+
+
+def _column_map(items: Sequence[str] | None) -> dict[str, str] | None:
+    if not items:
+        return None
+    mapping = {}
+    for item in items:
+        source, sep, target = item.partition("=")
+        if not sep or not source or not target:
+            raise InputError(
+                f"expected --map FILE_COLUMN=COORDINATE; found {item!r}; "
+                "fix: for example --map elbow=r_elbow_flex"
+            )
+        mapping[source] = target
+    return mapping
+
+
+def _add_motion_options(parser: argparse.ArgumentParser, *, positional: bool = True) -> None:
+    if positional:
+        parser.add_argument(
+            "motion",
+            nargs="?",
+            type=Path,
+            help="motion file (.mot, .sto, .csv); default: built-in elbow flexion 0-90 deg in 1 s",
+        )
+    parser.add_argument(
+        "--angle-unit", choices=("deg", "rad"), help="unit of a file that does not state it"
+    )
+    parser.add_argument(
+        "--map",
+        action="append",
+        metavar="FILE_COLUMN=COORDINATE",
+        help="rename a motion column to a model coordinate (repeatable)",
+    )
+    parser.add_argument("--lowpass-hz", type=float, help="OpenSim-style low-pass cut-off (Hz)")
+    parser.add_argument(
+        "--derivatives",
+        choices=("spline", "finite-difference"),
+        default="spline",
+        help="quintic spline as OpenSim (default) or the study's finite differences",
+    )
+
+
+def _add_load_options(parser: argparse.ArgumentParser, default: Sequence[float]) -> None:
+    parser.add_argument(
+        "--load-kg",
+        type=float,
+        nargs="+",
+        default=list(default),
+        metavar="KG",
+        help=f"hand loads in kg (default: {' '.join(f'{x:g}' for x in default)})",
+    )
+
+
+def _add_muscle_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--passive",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="include passive fiber force (default: on)",
+    )
+    parser.add_argument(
+        "--ideal-muscles", action="store_true", help="F = a F0 (no force-length-velocity)"
+    )
+    parser.add_argument(
+        "--min-activation",
+        type=float,
+        default=0.0,
+        help="lower activation bound (OpenSim 4.6: 0.01)",
+    )
+    parser.add_argument(
+        "--exponent", type=float, default=2.0, help="cost exponent p > 1 (default 2)"
+    )
+    parser.add_argument(
+        "--reserves",
+        type=float,
+        metavar="T",
+        help="reserve actuator per coordinate, torque u*T N m",
+    )
+    parser.add_argument(
+        "--accelerations-from",
+        choices=("angles", "speeds"),
+        default="angles",
+        help="'speeds' differentiates a spline of the speeds, as OpenSim's static optimization",
+    )
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog=PROG, description="Muscle recruitment during elbow flexion.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    inspect = sub.add_parser("inspect", help="describe a motion file")
+    inspect.add_argument("motion", type=Path)
+    inspect.add_argument("--angle-unit", choices=("deg", "rad"))
+    inspect.set_defaults(run=_run_inspect)
+
+    moments = sub.add_parser("moments", help="kinematics and joint moments for each hand load")
+    _add_motion_options(moments)
+    moments.add_argument(
+        "--model", default="arm26", help="arm26, paper or a model .toml (default arm26)"
+    )
+    _add_load_options(moments, (0.0,))
+    moments.add_argument("--out", type=Path, required=True, help="output folder")
+    moments.set_defaults(run=_run_moments)
+
+    analyze = sub.add_parser("analyze", help="muscle forces and activations (static optimization)")
+    _add_motion_options(analyze)
+    analyze.add_argument(
+        "--model", default="paper", help="paper, arm26 or a model .toml (default paper)"
+    )
+    _add_load_options(analyze, (0.0,))
+    _add_muscle_options(analyze)
+    analyze.add_argument("--out", type=Path, required=True, help="output folder")
+    analyze.set_defaults(run=_run_analyze)
+
+    reproduce = sub.add_parser(
+        "reproduce", help="reproduce the study: sweeps, findings, figures, report"
+    )
+    reproduce.add_argument(
+        "--motion", type=Path, help="motion file (default: built-in elbow flexion)"
+    )
+    reproduce.add_argument("--angle-unit", choices=("deg", "rad"))
+    reproduce.add_argument(
+        "--model", default="paper", help="paper, arm26 or a model .toml (default paper)"
+    )
+    _add_load_options(reproduce, (0.0, 2.0, 3.0, 5.0, 8.0))
+    reproduce.add_argument("--lowpass-hz", type=float)
+    reproduce.add_argument(
+        "--reference-moments", type=Path, help="OpenSim inverse-dynamics .sto to overlay"
+    )
+    reproduce.add_argument(
+        "--reference-forces", type=Path, help="OpenSim static-optimization force .sto to overlay"
+    )
+    reproduce.add_argument(
+        "--out", type=Path, default=Path("results"), help="output folder (default results)"
+    )
+    reproduce.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    reproduce.set_defaults(run=_run_reproduce)
+
+    from armrecruit.opensim_tools.fit_geometry import add_fit_geometry_parser
+
+    add_fit_geometry_parser(sub).set_defaults(run=_run_fit_geometry)
+    return parser
+
+
+def _version() -> str:
+    from armrecruit import __version__
+
+    return __version__
+
+
+# --------------------------------------------------------------------------- commands
+def _run_inspect(args: argparse.Namespace) -> int:
+    from armrecruit.io.trajectory import describe_trajectory
+
+    info = describe_trajectory(args.motion, angle_unit=args.angle_unit)
+    print(info.to_text())
+    return EXIT_OK
+
+
+def _motion_kwargs(args: argparse.Namespace) -> dict[str, object]:
+    return {
+        "angle_unit": args.angle_unit,
+        "column_map": _column_map(getattr(args, "map", None)),
+        "lowpass_hz": args.lowpass_hz,
+    }
+
+
+def _run_moments(args: argparse.Namespace) -> int:
+    from armrecruit.io.results import (
+        atomic_output_dir,
+        load_folder_name,
+        write_kinematics,
+        write_moments,
+    )
+    from armrecruit.pipeline import compute_joint_moments
+
+    result = compute_joint_moments(
+        args.motion,
+        model=args.model,
+        loads_kg=args.load_kg,
+        derivatives=args.derivatives,
+        **_motion_kwargs(args),
+    )
+    with atomic_output_dir(args.out) as staging:
+        for moments in result.cases:
+            folder = staging / load_folder_name(moments.load_kg)
+            folder.mkdir()
+            write_kinematics(folder, result.kinematics)
+            write_moments(folder, moments)
+    print(f"{PROG}: wrote joint moments for {len(result.cases)} load case(s) to {args.out}")
+    return EXIT_OK
+
+
+def _infeasible_summary(cases: Sequence[object]) -> str | None:
+    parts = []
+    for case in cases:
+        frames = case.infeasible_frames  # type: ignore[attr-defined]
+        if frames.size:
+            time_s = case.time_s[frames]  # type: ignore[attr-defined]
+            passive = "" if getattr(case, "passive", True) else " (no passive)"
+            parts.append(
+                f"{case.load_kg:g} kg{passive}: {frames.size} frames, "  # type: ignore[attr-defined]
+                f"t = {time_s[0]:.3f}-{time_s[-1]:.3f} s"
+            )
+    if not parts:
+        return None
+    return (
+        "infeasible frames (the muscles cannot produce the moments; see frame_status.csv): "
+        + "; ".join(parts)
+    )
+
+
+def _run_analyze(args: argparse.Namespace) -> int:
+    from armrecruit.io.results import atomic_output_dir
+    from armrecruit.pipeline import analyze, write_analysis
+
+    result = analyze(
+        args.motion,
+        model=args.model,
+        loads_kg=args.load_kg,
+        passive=args.passive,
+        ideal_muscles=args.ideal_muscles,
+        min_activation=args.min_activation,
+        exponent=args.exponent,
+        reserves_n_m=args.reserves,
+        derivatives=args.derivatives,
+        accelerations_from=args.accelerations_from,
+        **_motion_kwargs(args),
+    )
+    with atomic_output_dir(args.out) as staging:
+        write_analysis(result, staging)
+    print(f"{PROG}: wrote {len(result.cases)} load case(s) to {args.out}")
+    message = _infeasible_summary(result.cases)
+    if message:
+        print(f"{PROG}: {message}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    return EXIT_OK
+
+
+def _run_reproduce(args: argparse.Namespace) -> int:
+    from armrecruit.study import reproduce
+
+    progress: Callable[[str], None] | None = None
+    if not args.quiet:
+
+        def progress(message: str) -> None:
+            print(f"{PROG}: {message}", file=sys.stderr, flush=True)
+
+    result = reproduce(
+        motion=args.motion,
+        model=args.model,
+        loads_kg=args.load_kg,
+        lowpass_hz=args.lowpass_hz,
+        angle_unit=args.angle_unit,
+        reference_moments=args.reference_moments,
+        reference_forces=args.reference_forces,
+        out=args.out,
+        progress=progress,
+    )
+    print(f"{PROG}: wrote the report to {Path(args.out) / 'report.html'}")
+    return EXIT_OK if result.all_feasible else EXIT_INFEASIBLE
+
+
+def _run_fit_geometry(args: argparse.Namespace) -> int:
+    return int(args.func(args))
+
+
+# --------------------------------------------------------------------------- entry point
+def _format_warning(message: warnings.WarningMessage | Warning | str) -> str:
+    return f"{PROG}: warning: {message}"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code (see the module docstring)."""
+    parser = _build_parser()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            args = parser.parse_args(argv)
+            code = args.run(args)
+        except SystemExit as exit_:  # --help and --version
+            return int(exit_.code or 0)
+        except (InputError, OptionalDependencyError) as error:
+            _flush_warnings(caught)
+            print(f"{PROG}: error: {error}", file=sys.stderr)
+            return EXIT_INPUT
+        except ArmRecruitError as error:
+            _flush_warnings(caught)
+            print(f"{PROG}: error: {error}", file=sys.stderr)
+            return EXIT_INTERNAL
+        except KeyboardInterrupt:
+            print(f"{PROG}: interrupted; nothing was written", file=sys.stderr)
+            return 130
+        except Exception as error:
+            _flush_warnings(caught)
+            if os.environ.get("ARMRECRUIT_DEBUG"):
+                traceback.print_exc()
+            print(
+                f"{PROG}: internal error ({type(error).__name__}: {error}); nothing was written; "
+                "rerun with ARMRECRUIT_DEBUG=1 for the traceback and please report it",
+                file=sys.stderr,
+            )
+            return EXIT_INTERNAL
+        _flush_warnings(caught)
+    return code
+
+
+def _flush_warnings(caught: list[warnings.WarningMessage]) -> None:
+    seen = set()
+    for item in caught:
+        text = str(item.message)
+        if text not in seen and issubclass(item.category, UserWarning):
+            seen.add(text)
+            print(_format_warning(text), file=sys.stderr)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

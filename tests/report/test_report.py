@@ -1,0 +1,113 @@
+"""The report: self-contained HTML (figures as data URIs, nothing external), Markdown
+linking the figure files, every section and table present."""
+
+from __future__ import annotations
+
+import base64
+import html
+import re
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+from armrecruit.report.content import format_cell, report_sections
+from armrecruit.report.figures import FIGURE_CAPTIONS, MUSCLE_COLORS, muscle_color
+
+
+class _Collector(HTMLParser):
+    def __init__(self) -> None:
+        super().__init__(convert_charrefs=True)
+        self.tags: list[str] = []
+        self.refs: list[tuple[str, str, str]] = []  # (tag, attribute, value)
+        self.tables = 0
+        self.open: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.append(tag)
+        if tag == "table":
+            self.tables += 1
+        if tag not in ("img", "meta", "br", "hr", "link", "input"):
+            self.open.append(tag)
+        for name, value in attrs:
+            if name in ("src", "href", "srcset", "data", "poster", "action"):
+                self.refs.append((tag, name, value or ""))
+
+    def handle_endtag(self, tag):
+        assert self.open and self.open[-1] == tag, (tag, self.open[-5:])
+        self.open.pop()
+
+
+def test_html_parses_and_embeds_every_figure_as_a_data_uri(out_dir: Path):
+    text = (out_dir / "report.html").read_text(encoding="utf-8")
+    parser = _Collector()
+    parser.feed(text)
+    parser.close()
+    assert parser.open == []  # every element closed, properly nested
+    assert "script" not in parser.tags and "link" not in parser.tags
+    figures = sorted((out_dir / "figures").glob("*.png"))
+    assert len(figures) == len(FIGURE_CAPTIONS)  # all eight apply to the default run
+    images = [value for tag, name, value in parser.refs if tag == "img" and name == "src"]
+    assert len(images) == len(figures)
+    embedded = {base64.b64decode(src.split(",", 1)[1]) for src in images}
+    assert embedded == {path.read_bytes() for path in figures}
+    external = [ref for ref in parser.refs if not ref[2].startswith("data:image/png;base64,")]
+    assert external == []
+    assert not re.search(r"url\(|@import|https?://", text.split("<body>")[0])
+
+
+def test_html_has_the_tables_findings_status_and_versions(reproduction, out_dir):
+    text = (out_dir / "report.html").read_text(encoding="utf-8")
+    for heading in (
+        "The study&#x27;s findings, checked",
+        "Table 2 side by side",
+        "Load sweep and load limit",
+        "Recruitment per muscle and case",
+        "Solver status",
+        "Model and parameters",
+        "Software and run time",
+    ):
+        assert f"<h2>{heading}</h2>" in text, heading
+    for name in ("python", "numpy", "scipy", "matplotlib", "armrecruit"):
+        assert f"<td>{name}</td><td>{reproduction.versions[name]}</td>" in text
+    for finding in reproduction.findings:
+        assert html.escape(finding.evidence) in text
+    parser = _Collector()
+    parser.feed(text)
+    # findings, table 2, sweep (2), recruitment, solver, model (3), versions, timings
+    assert parser.tables == 11
+
+
+def test_markdown_links_existing_figure_files(out_dir: Path):
+    text = (out_dir / "report.md").read_text(encoding="utf-8")
+    links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
+    assert len(links) == len(FIGURE_CAPTIONS)
+    for link in links:
+        assert link.startswith("figures/") and (out_dir / link).is_file()
+    assert "| muscle | load (kg) | study avg (N) |" in text
+    assert text.count("\n## ") == len(report_sections_names(text))
+
+
+def report_sections_names(text: str) -> list[str]:
+    return re.findall(r"^## (.+)$", text, flags=re.MULTILINE)
+
+
+def test_sections_are_the_same_for_both_formats(reproduction, out_dir):
+    titles = [section.title for section in report_sections(reproduction)]
+    assert report_sections_names((out_dir / "report.md").read_text()) == titles
+
+
+def test_every_study_muscle_has_its_own_fixed_colour():
+    assert len(set(MUSCLE_COLORS.values())) == len(MUSCLE_COLORS) == 7
+    assert muscle_color("TRIlong") == MUSCLE_COLORS["TRIlong"]
+    other = muscle_color("DELT1", ("BIClong", "DELT1", "DELT2"))
+    assert other not in MUSCLE_COLORS.values()
+    assert other != muscle_color("DELT2", ("BIClong", "DELT1", "DELT2"))
+
+
+@pytest.mark.parametrize(
+    ("value", "text"),
+    [(True, "yes"), (False, "no"), (float("nan"), "-"), (None, "-"), (1.23456, "1.235")],
+)
+def test_format_cell(value, text):
+    assert format_cell(value) == text
