@@ -1,0 +1,612 @@
+"""Compiled per-frame kernels of the static-optimization solver (numba, ``cache=True``).
+
+This module imports numba, so :mod:`armrecruit.optimization.solver` imports it only on the
+first solve (importing the package stays free of work). Every routine here works on one
+frame ``t`` of the batched arrays and is called from :func:`solve_frames`, whose ``prange``
+loop spreads frames over the cores. Frames are independent and the arithmetic is plain IEEE
+(no ``fastmath``), so results are bitwise reproducible whatever the thread count.
+
+Notation (one frame): ``A`` (2, m) maps activations to joint moments, ``b`` (2,) is the
+moment target, ``f(a) = a**p`` the cost, ``[lo, hi]`` the activation box, ``T`` the reserve
+gain. The Lagrangian ``L = sum f(a_i) + sum |u_j|^p - nu . (A a + T u - b)`` gives the
+primal point of a multiplier ``nu``::
+
+    c = A^T nu,  a_i(nu) = clip(phi(c_i), lo, hi),  phi(c) = (max(c, 0) / p)^(1 / (p - 1))
+    u_j(nu) = sign(T nu_j) phi(|T nu_j|)
+
+and the concave dual ``D(nu) = L(a(nu), u(nu), nu)`` with gradient ``b - A a - T u`` and
+generalized Hessian ``-(sum_{i free} w_i A_i A_i^T + T^2 w_u I)``, ``w = dphi/dc``
+(``w = 1/2`` for p = 2, ``w = a / ((p - 1) c)`` in general).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+# A generator g_l counts as parallel to an edge direction when |n . g_l| <= _PARALLEL_RTOL |g_l|:
+# the normal moment it could then add is below 1e-11 of its own size, far under the 1e-9
+# relative KKT target, while true angles between arm muscles' moment-arm vectors are >> 1e-11.
+_PARALLEL_RTOL = 1e-11
+# Strong-Wolfe constant of the dual line search and the evaluations allowed per Newton step.
+_CURVATURE = 1e-6
+_MAX_LINE_STEPS = 80
+# Relative Tikhonov shift of the 2x2 Newton system (rank-deficient free set, zero rows).
+_REG_RTOL = 1e-12
+_REG_ABS = 1e-14
+# Residual (in units of the Newton tolerance) still accepted when the iteration stalls.
+_STALL_FACTOR = 100.0
+# Activation (relative to hi) below which dphi/dc is capped for p > 2 (see _w_cap).
+_A_REF = 1e-3
+
+STATUS_NEWTON = 0  # interior or boundary target, dual Newton converged
+STATUS_FACE = 1  # target projected on the zonotope boundary, face solution
+STATUS_FALLBACK = 2  # Newton did not converge; face solution on the nearest edge
+
+
+@njit(cache=True)
+def _phi(c, p, inv_pm1):
+    """Unclipped primal activation of a multiplier projection ``c`` (``f'^{-1}(c)``)."""
+    if c <= 0.0:
+        return 0.0
+    if p == 2.0:
+        return 0.5 * c
+    return (c / p) ** inv_pm1
+
+
+@njit(cache=True)
+def _w_cap(p, hi):
+    """``dphi/dc`` at ``a = _A_REF hi``: the cap of the Newton weights for p > 2.
+
+    For p > 2, ``dphi/dc = a / ((p - 1) c)`` grows without bound as ``c -> 0+``; a muscle
+    just leaving zero would then freeze its direction of the Newton step. Capping the weight
+    at its value at ``a = 1e-3 hi`` lets the step move it (the line search keeps the ascent).
+    """
+    a_ref = _A_REF * max(hi, 1e-300)
+    return a_ref / ((p - 1.0) * p * a_ref ** (p - 1.0))
+
+
+@njit(cache=True)
+def _dphi(a, c, p, w_cap):
+    """``dphi/dc`` at a free point, capped at ``w_cap`` where it blows up (p > 2)."""
+    if p == 2.0:
+        return 0.5
+    if c <= 0.0:
+        return 0.0 if p < 2.0 else w_cap
+    w = a / ((p - 1.0) * c)
+    return w if w < w_cap or p < 2.0 else w_cap
+
+
+@njit(cache=True)
+def _dcost(x, p):
+    """``f'(x)`` for ``x >= 0``."""
+    if p == 2.0:
+        return 2.0 * x
+    if x <= 0.0:
+        return 0.0
+    return p * x ** (p - 1.0)
+
+
+@njit(cache=True)
+def _evaluate(A, t, b0, b1, nu0, nu1, p, inv_pm1, lo, hi, gain, w_nominal):
+    """Dual gradient and negated generalized Hessian at ``nu`` for frame ``t``."""
+    m = A.shape[2]
+    g0 = b0
+    g1 = b1
+    h00 = 0.0
+    h01 = 0.0
+    h11 = 0.0
+    for i in range(m):
+        a0 = A[t, 0, i]
+        a1 = A[t, 1, i]
+        c = a0 * nu0 + a1 * nu1
+        x = _phi(c, p, inv_pm1)
+        a = lo if x < lo else (hi if x > hi else x)
+        g0 -= a0 * a
+        g1 -= a1 * a
+        if lo < x < hi:
+            w = _dphi(a, c, p, w_nominal)
+            h00 += w * a0 * a0
+            h01 += w * a0 * a1
+            h11 += w * a1 * a1
+    if gain > 0.0:
+        for j in range(2):
+            s = gain * (nu0 if j == 0 else nu1)
+            x = _phi(abs(s), p, inv_pm1)
+            u = x if s >= 0.0 else -x
+            if j == 0:
+                g0 -= gain * u
+            else:
+                g1 -= gain * u
+            w = _dphi(x, abs(s), p, w_nominal) if s != 0.0 else (0.5 if p == 2.0 else w_nominal)
+            if j == 0:
+                h00 += gain * gain * w
+            else:
+                h11 += gain * gain * w
+    return g0, g1, h00, h01, h11
+
+
+@njit(cache=True)
+def _newton(A, t, b0, b1, p, lo, hi, gain, tol, max_iter, nu_out):
+    """Dual semi-smooth Newton for frame ``t``; returns (converged, iterations).
+
+    Each step solves ``(H + delta I) d = grad D`` (H the negated generalized Hessian) and
+    searches along ``d`` for a point where the directional derivative of the concave dual
+    has fallen to at most half its initial value in magnitude (strong Wolfe condition).
+    For p = 2 the dual is piecewise quadratic and the iteration ends once the free set is
+    right (finite termination); for p != 2 it converges superlinearly.
+    """
+    m = A.shape[2]
+    inv_pm1 = 1.0 / (p - 1.0)
+    w_nominal = 0.5 if p == 2.0 else _w_cap(p, hi)
+    # Full Gram matrix A A^T: scales the regularization and gives the start point.
+    f00 = 0.0
+    f01 = 0.0
+    f11 = 0.0
+    for i in range(m):
+        f00 += A[t, 0, i] * A[t, 0, i]
+        f01 += A[t, 0, i] * A[t, 1, i]
+        f11 += A[t, 1, i] * A[t, 1, i]
+    reg_abs = _REG_ABS * w_nominal * (f00 + f11 + 2.0 * gain * gain) + 1e-300
+    # Start from the p = 2 solution without bounds: a = A^T nu / 2, (A A^T + T^2 I) nu = 2 b.
+    k00 = f00 + gain * gain
+    k11 = f11 + gain * gain
+    shift = 1e-12 * (k00 + k11) + 1e-300
+    k00 += shift
+    k11 += shift
+    det = k00 * k11 - f01 * f01
+    nu0 = 2.0 * (k11 * b0 - f01 * b1) / det
+    nu1 = 2.0 * (k00 * b1 - f01 * b0) / det
+    g0, g1, h00, h01, h11 = _evaluate(A, t, b0, b1, nu0, nu1, p, inv_pm1, lo, hi, gain, w_nominal)
+    converged = False
+    it = 0
+    while it < max_iter:
+        if abs(g0) <= tol and abs(g1) <= tol:
+            converged = True
+            break
+        it += 1
+        delta = _REG_RTOL * (h00 + h11) + reg_abs
+        m00 = h00 + delta
+        m11 = h11 + delta
+        det = m00 * m11 - h01 * h01
+        d0 = (m11 * g0 - h01 * g1) / det
+        d1 = (m00 * g1 - h01 * g0) / det
+        slope = g0 * d0 + g1 * d1
+        # Line search on phi(s) = D(nu + s d): phi' = d . grad D is exact (no cancellation,
+        # unlike differences of D) and nonincreasing (D concave). Accept s once
+        # |phi'(s)| <= _CURVATURE phi'(0) (strong Wolfe); the Newton step s = 1 passes near
+        # the solution. Otherwise bracket the root of phi' by doubling and close in by
+        # Illinois regula falsi: a rank-deficient free set gives huge steps along the null
+        # direction, which regula falsi brings back in a few evaluations.
+        s_lo = 0.0
+        f_lo = slope
+        s_hi = np.inf
+        f_hi = 0.0
+        side = 0
+        step = 1.0
+        accepted = False
+        for _ in range(_MAX_LINE_STEPS):
+            t0 = nu0 + step * d0
+            t1 = nu1 + step * d1
+            g0_t, g1_t, h00_t, h01_t, h11_t = _evaluate(
+                A, t, b0, b1, t0, t1, p, inv_pm1, lo, hi, gain, w_nominal
+            )
+            fp = d0 * g0_t + d1 * g1_t
+            if abs(fp) <= _CURVATURE * slope or (abs(g0_t) <= tol and abs(g1_t) <= tol):
+                accepted = True
+                break
+            if fp > 0.0:
+                s_lo = step
+                f_lo = fp
+                if side == 1:
+                    f_hi *= 0.5
+                side = 1
+            else:
+                s_hi = step
+                f_hi = fp
+                if side == -1:
+                    f_lo *= 0.5
+                side = -1
+            if s_hi == np.inf:
+                step = 2.0 * step
+            else:
+                step = s_lo + (s_hi - s_lo) * (f_lo / (f_lo - f_hi))
+                if not (s_lo < step < s_hi):
+                    step = 0.5 * (s_lo + s_hi)
+            if s_hi - s_lo <= 1e-14 * s_hi:
+                break
+        if not accepted:
+            if s_lo <= 0.0:
+                break
+            # the bracket collapsed at a kink of phi': its left end still raised D
+            t0 = nu0 + s_lo * d0
+            t1 = nu1 + s_lo * d1
+            g0_t, g1_t, h00_t, h01_t, h11_t = _evaluate(
+                A, t, b0, b1, t0, t1, p, inv_pm1, lo, hi, gain, w_nominal
+            )
+        nu0, nu1 = t0, t1
+        g0, g1, h00, h01, h11 = g0_t, g1_t, h00_t, h01_t, h11_t
+    if not converged and abs(g0) <= _STALL_FACTOR * tol and abs(g1) <= _STALL_FACTOR * tol:
+        # p != 2 only: a muscle at the kink c = 0+ of a(c) = (c/p)^(1/(p-1)) (infinite slope
+        # for p > 2) can stall the last digits; 100 tol = 1e-10 relative still meets KKT 1e-9.
+        converged = True
+    nu_out[t, 0] = nu0
+    nu_out[t, 1] = nu1
+    return converged, it
+
+
+@njit(cache=True)
+def _polish(A, t, b0, b1, p, lo, hi, gain, tol, nu_out, a_out, u_out):
+    """One exact KKT step for a stalled p != 2 frame; True if it then meets ``tol``.
+
+    For p > 2 a muscle whose optimal activation is ~1e-8 has ``c = p a^(p-1)`` at the
+    rounding level of ``A^T nu``: ``a(nu)`` cannot reach it and Newton stalls near 1e-9
+    relative. Taking that kink muscle ``k`` (at ``lo``, ``|c_k|`` within rounding, the one
+    most aligned with the residual ``r``) as a free variable ``x`` of zero marginal cost,
+    the linearized KKT system over the free set is::
+
+        H dnu + A_k x = r,    A_k . dnu = -c_k,    H = sum_free w_i A_i A_i^T + T^2 w_u I
+
+    solved by elimination (``x = (A_k . H^-1 r + c_k) / (A_k . H^-1 A_k)``, ``x >= 0``);
+    then ``nu += dnu``, free activations move by ``w_i A_i . dnu`` and ``a_k = lo + x``.
+    """
+    m = A.shape[2]
+    inv_pm1 = 1.0 / (p - 1.0)
+    w_cap = _w_cap(p, hi)
+    _primal(A, t, p, lo, hi, gain, nu_out, a_out, u_out)
+    nu0 = nu_out[t, 0]
+    nu1 = nu_out[t, 1]
+    g0, g1, h00, h01, h11 = _evaluate(A, t, b0, b1, nu0, nu1, p, inv_pm1, lo, hi, gain, w_cap)
+    cmax = 0.0
+    for i in range(m):
+        cmax = max(cmax, abs(A[t, 0, i] * nu0) + abs(A[t, 1, i] * nu1))
+    kink = 1e-12 * cmax
+    best = -1
+    best_align = 0.0
+    for i in range(m):
+        c = A[t, 0, i] * nu0 + A[t, 1, i] * nu1
+        if a_out[t, i] == lo and abs(c) <= kink:
+            align = abs(A[t, 0, i] * g0 + A[t, 1, i] * g1)
+            if align > best_align:
+                best_align = align
+                best = i
+    delta = _REG_RTOL * (h00 + h11) + 1e-300
+    m00 = h00 + delta
+    m11 = h11 + delta
+    det = m00 * m11 - h01 * h01
+    # H^-1 r
+    q0 = (m11 * g0 - h01 * g1) / det
+    q1 = (m00 * g1 - h01 * g0) / det
+    x = 0.0
+    if best >= 0:
+        k0 = A[t, 0, best]
+        k1 = A[t, 1, best]
+        v0 = (m11 * k0 - h01 * k1) / det
+        v1 = (m00 * k1 - h01 * k0) / det
+        ck = k0 * nu0 + k1 * nu1
+        denom = k0 * v0 + k1 * v1
+        if denom > 0.0:
+            x = (k0 * q0 + k1 * q1 + ck) / denom
+        if x > 0.0:
+            q0 -= x * v0
+            q1 -= x * v1
+        else:
+            x = 0.0
+    for i in range(m):
+        a = a_out[t, i]
+        c = A[t, 0, i] * nu0 + A[t, 1, i] * nu1
+        if lo < a < hi:
+            w = _dphi(a, c, p, np.inf)
+            y = a + w * (A[t, 0, i] * q0 + A[t, 1, i] * q1)
+            a_out[t, i] = lo if y < lo else (hi if y > hi else y)
+    if best >= 0:
+        a_out[t, best] = min(lo + x, hi)
+    nu_out[t, 0] = nu0 + q0
+    nu_out[t, 1] = nu1 + q1
+    if gain > 0.0:
+        for j in range(2):
+            sj = gain * (nu0 if j == 0 else nu1)
+            w = _dphi(abs(u_out[t, j]), abs(sj), p, np.inf) if sj != 0.0 else w_cap
+            u_out[t, j] += w * gain * (q0 if j == 0 else q1)
+    r0 = b0 - gain * u_out[t, 0]
+    r1 = b1 - gain * u_out[t, 1]
+    for i in range(m):
+        r0 -= A[t, 0, i] * a_out[t, i]
+        r1 -= A[t, 1, i] * a_out[t, i]
+    return abs(r0) <= tol and abs(r1) <= tol
+
+
+@njit(cache=True)
+def _primal(A, t, p, lo, hi, gain, nu_out, a_out, u_out):
+    """Write ``a(nu)`` and ``u(nu)`` of frame ``t``."""
+    m = A.shape[2]
+    inv_pm1 = 1.0 / (p - 1.0)
+    nu0 = nu_out[t, 0]
+    nu1 = nu_out[t, 1]
+    for i in range(m):
+        x = _phi(A[t, 0, i] * nu0 + A[t, 1, i] * nu1, p, inv_pm1)
+        a_out[t, i] = lo if x < lo else (hi if x > hi else x)
+    for j in range(2):
+        if gain > 0.0:
+            s = gain * nu_out[t, j]
+            x = _phi(abs(s), p, inv_pm1)
+            u_out[t, j] = x if s >= 0.0 else -x
+        else:
+            u_out[t, j] = 0.0
+
+
+@njit(cache=True)
+def _violation(A, t, b0, b1, lo, hi):
+    """``max_n (n . b - h(n))`` over unit test directions; <= 0 iff b is in the zonotope.
+
+    The zonotope is ``c0 + sum_l g_l [-1, 1]`` with ``c0 = A (lo + hi) / 2`` and
+    ``g_l = A_l (hi - lo) / 2``; its support function is ``h(n) = n . c0 + sum_l |n . g_l|``.
+    The directions are the normals of every generator (the facet normals of the polygon),
+    plus the generator directions and the coordinate axes, which make the test exact for a
+    degenerate zonotope (a segment when all generators are parallel, a point when all vanish).
+    Both signs of a direction are covered by ``|n . (b - c0)|``.
+    """
+    m = A.shape[2]
+    mid = 0.5 * (lo + hi)
+    half = 0.5 * (hi - lo)
+    r0 = b0
+    r1 = b1
+    for i in range(m):
+        r0 -= A[t, 0, i] * mid
+        r1 -= A[t, 1, i] * mid
+    # coordinate axes
+    s0 = 0.0
+    s1 = 0.0
+    for i in range(m):
+        s0 += abs(A[t, 0, i]) * half
+        s1 += abs(A[t, 1, i]) * half
+    worst = max(abs(r0) - s0, abs(r1) - s1)
+    for i in range(m):
+        gx = A[t, 0, i]
+        gy = A[t, 1, i]
+        norm = math.sqrt(gx * gx + gy * gy)
+        if norm == 0.0:
+            continue
+        ex = gx / norm
+        ey = gy / norm
+        # normal (-ey, ex) and direction (ex, ey)
+        sn = 0.0
+        se = 0.0
+        for j in range(m):
+            sn += abs(-ey * A[t, 0, j] + ex * A[t, 1, j])
+            se += abs(ex * A[t, 0, j] + ey * A[t, 1, j])
+        vn = abs(-ey * r0 + ex * r1) - sn * half
+        ve = abs(ex * r0 + ey * r1) - se * half
+        worst = max(worst, vn, ve)
+    return worst
+
+
+@njit(cache=True)
+def _nearest_edge(A, t, b0, b1, lo, hi):
+    """Nearest boundary point of the zonotope to ``b``: (x0, x1, edge, sign) or edge = -1.
+
+    The edge of outward normal ``n`` (a signed generator normal) is centred at
+    ``c0 + sum_{l not parallel} sign(n . g_l) g_l`` and spans ``sum_{l parallel} |g_l|``
+    either way along the generator direction: no sorting of generators is needed.
+    """
+    m = A.shape[2]
+    mid = 0.5 * (lo + hi)
+    half = 0.5 * (hi - lo)
+    c0 = 0.0
+    c1 = 0.0
+    for i in range(m):
+        c0 += A[t, 0, i] * mid
+        c1 += A[t, 1, i] * mid
+    best = np.inf
+    x0 = c0
+    x1 = c1
+    best_edge = -1
+    best_sign = 1.0
+    for i in range(m):
+        gx = A[t, 0, i]
+        gy = A[t, 1, i]
+        norm = math.sqrt(gx * gx + gy * gy)
+        if norm == 0.0:
+            continue
+        ex = gx / norm
+        ey = gy / norm
+        for sgn in (1.0, -1.0):
+            nx = -ey * sgn
+            ny = ex * sgn
+            p0 = c0
+            p1 = c1
+            length = 0.0
+            for j in range(m):
+                ax = A[t, 0, j]
+                ay = A[t, 1, j]
+                dn = nx * ax + ny * ay
+                if abs(dn) <= _PARALLEL_RTOL * math.sqrt(ax * ax + ay * ay):
+                    length += abs(ex * ax + ey * ay) * half
+                elif dn > 0.0:
+                    p0 += ax * half
+                    p1 += ay * half
+                else:
+                    p0 -= ax * half
+                    p1 -= ay * half
+            tau = ex * (b0 - p0) + ey * (b1 - p1)
+            tau = -length if tau < -length else (length if tau > length else tau)
+            q0 = p0 + tau * ex
+            q1 = p1 + tau * ey
+            d = (b0 - q0) ** 2 + (b1 - q1) ** 2
+            if d < best:
+                best = d
+                x0 = q0
+                x1 = q1
+                best_edge = i
+                best_sign = sgn
+    return x0, x1, best_edge, best_sign
+
+
+@njit(cache=True)
+def _face_solve(A, t, x0, x1, edge, sgn, p, lo, hi, rtol, a_out, nu_out):
+    """Minimum-cost activations achieving the boundary point ``x`` of the edge ``edge``.
+
+    Muscles not parallel to the edge sit at the bound that pushes the moment outwards
+    (``hi`` if ``n . A_l > 0``, else ``lo``); the parallel group solves the one-constraint
+    problem ``min sum f(a_l)  s.t.  sum lambda_l a_l = beta`` (``lambda_l = e . A_l``) by a
+    bracketed Newton iteration on its multiplier ``eta``. The returned multipliers are
+    ``nu = t_n n + eta e`` with ``t_n`` just large enough that every non-parallel muscle's
+    bound is optimal, so the KKT conditions of the problem with target ``x`` hold.
+    """
+    m = A.shape[2]
+    inv_pm1 = 1.0 / (p - 1.0)
+    if edge < 0:  # every generator vanishes: a single point, nothing to move
+        for i in range(m):
+            a_out[t, i] = lo
+        nu_out[t, 0] = 0.0
+        nu_out[t, 1] = 0.0
+        return
+    gx = A[t, 0, edge]
+    gy = A[t, 1, edge]
+    norm = math.sqrt(gx * gx + gy * gy)
+    ex = gx / norm
+    ey = gy / norm
+    nx = -ey * sgn
+    ny = ex * sgn
+    beta = ex * x0 + ey * x1
+    hmin = 0.0
+    hmax = 0.0
+    lam_min = np.inf
+    scale = abs(beta)
+    for j in range(m):
+        ax = A[t, 0, j]
+        ay = A[t, 1, j]
+        dn = nx * ax + ny * ay
+        lam = ex * ax + ey * ay
+        if abs(dn) <= _PARALLEL_RTOL * math.sqrt(ax * ax + ay * ay):
+            if lam > 0.0:
+                hmin += lam * lo
+                hmax += lam * hi
+            else:
+                hmin += lam * hi
+                hmax += lam * lo
+            if lam != 0.0:
+                lam_min = min(lam_min, abs(lam))
+        else:
+            a = hi if dn > 0.0 else lo
+            a_out[t, j] = a
+            beta -= lam * a
+        scale = max(scale, abs(lam) * hi)
+    beta = hmin if beta < hmin else (hmax if beta > hmax else beta)
+    tol = rtol * max(scale, 1e-300)
+    eta = 0.0
+    if lam_min < np.inf:
+        eta_hi = _dcost(hi, p) / lam_min * (1.0 + 1e-12) + 1e-300
+        eta_lo = -eta_hi
+        eta = 0.0
+        for _ in range(200):
+            h = 0.0
+            dh = 0.0
+            for j in range(m):
+                if not _is_parallel(A, t, j, nx, ny):
+                    continue
+                lam = ex * A[t, 0, j] + ey * A[t, 1, j]
+                c = eta * lam
+                x = _phi(c, p, inv_pm1)
+                a = lo if x < lo else (hi if x > hi else x)
+                h += lam * a
+                if lo < x < hi:
+                    dh += lam * lam * _dphi(a, c, p, np.inf)  # bracketed: exact slope
+            r = beta - h
+            if abs(r) <= tol:
+                break
+            if r > 0.0:
+                eta_lo = eta
+            else:
+                eta_hi = eta
+            if eta_hi - eta_lo <= 1e-15 * max(abs(eta_lo), abs(eta_hi)):
+                break
+            nxt = eta + r / dh if dh > 0.0 else 0.5 * (eta_lo + eta_hi)
+            if not (eta_lo < nxt < eta_hi):
+                nxt = 0.5 * (eta_lo + eta_hi)
+            eta = nxt
+    # write the parallel group and the multiplier along n
+    tn = 0.0
+    need_scale = 0.0
+    for j in range(m):
+        ax = A[t, 0, j]
+        ay = A[t, 1, j]
+        lam = ex * ax + ey * ay
+        if _is_parallel(A, t, j, nx, ny):
+            x = _phi(eta * lam, p, inv_pm1)
+            a_out[t, j] = lo if x < lo else (hi if x > hi else x)
+        else:
+            dn = nx * ax + ny * ay
+            bound_slope = _dcost(a_out[t, j], p)
+            need = (bound_slope - eta * lam) / dn
+            tn = max(tn, need)
+            need_scale = max(need_scale, (bound_slope + abs(eta * lam)) / abs(dn))
+    # margin well above rounding, so that every c_l lies strictly past its bound's slope
+    tn = tn + 1e-8 * need_scale
+    nu_out[t, 0] = tn * nx + eta * ex
+    nu_out[t, 1] = tn * ny + eta * ey
+
+
+@njit(cache=True)
+def _is_parallel(A, t, j, nx, ny):
+    ax = A[t, 0, j]
+    ay = A[t, 1, j]
+    return abs(nx * ax + ny * ay) <= _PARALLEL_RTOL * math.sqrt(ax * ax + ay * ay)
+
+
+@njit(cache=True, parallel=True)
+def solve_frames(
+    A, b, p, lo, hi, gain, rtol, max_iter, a_out, u_out, nu_out, target_out, dist_out, status_out,
+    iter_out,
+):  # fmt: skip
+    """Solve every frame; see :func:`armrecruit.optimization.solver.solve_activations`."""
+    n = A.shape[0]
+    m = A.shape[2]
+    for t in prange(n):
+        b0 = b[t, 0]
+        b1 = b[t, 1]
+        s0 = 0.0
+        s1 = 0.0
+        for i in range(m):
+            s0 += abs(A[t, 0, i])
+            s1 += abs(A[t, 1, i])
+        scale = max(abs(b0), abs(b1), s0 * hi, s1 * hi)
+        if scale == 0.0:
+            scale = 1.0
+        tol = rtol * scale
+        outside = False
+        if gain <= 0.0:
+            outside = _violation(A, t, b0, b1, lo, hi) > 0.0
+        status = STATUS_NEWTON
+        iters = 0
+        if outside:
+            x0, x1, edge, sgn = _nearest_edge(A, t, b0, b1, lo, hi)
+            _face_solve(A, t, x0, x1, edge, sgn, p, lo, hi, rtol, a_out, nu_out)
+            status = STATUS_FACE
+        else:
+            x0 = b0
+            x1 = b1
+            converged, iters = _newton(A, t, b0, b1, p, lo, hi, gain, tol, max_iter, nu_out)
+            if converged:
+                _primal(A, t, p, lo, hi, gain, nu_out, a_out, u_out)
+            elif p > 2.0:
+                converged = _polish(
+                    A, t, b0, b1, p, lo, hi, gain, _STALL_FACTOR * tol, nu_out, a_out, u_out
+                )
+            else:
+                _primal(A, t, p, lo, hi, gain, nu_out, a_out, u_out)
+            if not converged:
+                status = STATUS_FALLBACK
+            if not converged and gain <= 0.0:
+                x0, x1, edge, sgn = _nearest_edge(A, t, b0, b1, lo, hi)
+                _face_solve(A, t, x0, x1, edge, sgn, p, lo, hi, rtol, a_out, nu_out)
+        if gain <= 0.0 and status != STATUS_NEWTON:
+            u_out[t, 0] = 0.0
+            u_out[t, 1] = 0.0
+        target_out[t, 0] = x0
+        target_out[t, 1] = x1
+        dist_out[t] = math.sqrt((b0 - x0) ** 2 + (b1 - x1) ** 2)
+        status_out[t] = status
+        iter_out[t] = iters
