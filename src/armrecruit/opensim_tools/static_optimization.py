@@ -19,7 +19,12 @@ Notes on OpenSim 4.6 that matter for comparisons (see ``docs/validation.md``):
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import os
+import re
+import sys
+import tempfile
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -57,6 +62,9 @@ class OpenSimStaticOptimization:
         Reserve torques (control times optimal force, N m); zeros without reserves.
     coordinate_names : tuple of str
         Coordinates of the reserve actuators.
+    constraint_violation : ndarray, shape (n,)
+        The constraint violation OpenSim logs for each frame (its only record of a frame
+        where the optimizer failed: the values written there are not a solution).
     """
 
     time_s: np.ndarray
@@ -65,6 +73,33 @@ class OpenSimStaticOptimization:
     muscle_names: tuple[str, ...]
     reserve_n_m: np.ndarray
     coordinate_names: tuple[str, ...]
+    constraint_violation: np.ndarray
+
+
+_VIOLATION = re.compile(r"Constraint violation = (\S+)")
+
+
+@contextmanager
+def _captured_stdout(osim: Any) -> Iterator[list[str]]:
+    """Capture what OpenSim's C++ logger prints to the process's stdout (file descriptor 1).
+
+    OpenSim reports each frame's constraint violation only in its log, at level "info".
+    """
+    captured: list[str] = []
+    sys.stdout.flush()
+    saved_fd = os.dup(1)
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        os.dup2(sink.fileno(), 1)
+        osim.Logger.setLevelString("info")
+        try:
+            yield captured
+        finally:
+            osim.Logger.setLevelString("error")
+            sys.stdout.flush()
+            os.dup2(saved_fd, 1)
+            os.close(saved_fd)
+            sink.seek(0)
+            captured.append(sink.read().decode("utf-8", errors="replace"))
 
 
 def _build_model(
@@ -182,7 +217,9 @@ def run_opensim_static_optimization(
     tool.printToXML(str(setup_file))
     # Run from the setup file, as a user of OpenSim would; the tool then loads the model
     # itself with the analysis attached.
-    osim.AnalyzeTool(str(setup_file)).run()
+    with _captured_stdout(osim) as log:
+        osim.AnalyzeTool(str(setup_file)).run()
+    violation = np.array([float(v) for v in _VIOLATION.findall("".join(log))])
 
     results = workdir / "results"
     time_s, activation_all, labels = read_opensim_storage(
@@ -209,4 +246,5 @@ def run_opensim_static_optimization(
         muscle_names=tuple(labels[i] for i in muscle_columns),
         reserve_n_m=reserve,
         coordinate_names=coordinates,
+        constraint_violation=violation,
     )
