@@ -4,6 +4,7 @@ columns, findings that follow from the results, a golden value, atomic output, t
 from __future__ import annotations
 
 import csv
+import html
 import math
 import subprocess
 import sys
@@ -46,6 +47,8 @@ def test_cli_writes_every_file(cli_out: Path):
         "sweep_muscles.csv",
         "load_limits.csv",
         "table2_comparison.csv",
+        "hypothesis_shoulder_sum.csv",
+        "hypothesis_shoulder_sum_agreement.csv",
         "findings.csv",
         "solver_status.csv",
         "timings.csv",
@@ -111,6 +114,61 @@ def test_table2_comparison_follows_from_summary_and_the_study(cli_out: Path, ref
         diff = ours[key][0] - paper[key][0]
         assert float(r["avg_diff_n"]) == pytest.approx(diff, rel=1e-9, abs=1e-9)
         assert float(r["avg_diff_pct"]) == pytest.approx(100 * diff / paper[key][0], rel=1e-9)
+
+
+def test_shoulder_sum_hypothesis_csv_and_report_follow_from_the_data(cli_out: Path):
+    """The hypothesis table repeats the faithful comparison, its per-load agreement is the
+    median of its own |% differences|, and the report section says it is not our model."""
+    import statistics
+
+    from armrecruit.analysis.hypotheses import (
+        SHOULDER_SUM_AGREEMENT_COLUMNS,
+        SHOULDER_SUM_TABLE2_COLUMNS,
+    )
+
+    path = cli_out / "hypothesis_shoulder_sum.csv"
+    assert _header(path) == list(SHOULDER_SUM_TABLE2_COLUMNS)
+    rows = _read(path)
+    faithful = {(r["muscle"], r["load_kg"]): r for r in _read(cli_out / "table2_comparison.csv")}
+    assert len(rows) == len(faithful) == 35
+    for r in rows:
+        theirs = faithful[(r["muscle"], r["load_kg"])]
+        assert r["faithful_avg_force_n"] == theirs["ours_avg_force_n"]
+        assert r["faithful_max_diff_pct"] == theirs["max_diff_pct"]
+        assert r["paper_max_force_n"] == theirs["paper_max_force_n"]
+        diff = float(r["shoulder_sum_avg_force_n"]) - float(r["paper_avg_force_n"])
+        assert float(r["shoulder_sum_avg_diff_n"]) == pytest.approx(diff, rel=1e-9, abs=1e-9)
+    assert _header(cli_out / "hypothesis_shoulder_sum_agreement.csv") == list(
+        SHOULDER_SUM_AGREEMENT_COLUMNS
+    )
+    agreement = _read(cli_out / "hypothesis_shoulder_sum_agreement.csv")
+    assert [float(r["load_kg"]) for r in agreement] == list(LOADS)
+    status = {
+        (float(r["load_kg"]), r["passive"]): r
+        for r in _read(cli_out / "solver_status.csv")
+        if r["experiment"] == "study"
+    }
+    for row in agreement:
+        mine = [r for r in rows if r["load_kg"] == row["load_kg"]]
+        for prefix in ("faithful", "shoulder_sum"):
+            for stat in ("avg", "max"):
+                expected = statistics.median(
+                    abs(float(r[f"{prefix}_{stat}_diff_pct"])) for r in mine
+                )
+                got = float(row[f"{prefix}_median_abs_{stat}_diff_pct"])
+                assert got == pytest.approx(expected, rel=1e-12)
+        assert {r["shoulder_sum_infeasible_frames"] for r in mine} == {
+            row["shoulder_sum_infeasible_frames"]
+        }
+        faithful_status = status[(float(row["load_kg"]), "true")]
+        assert row["faithful_infeasible_frames"] == faithful_status["infeasible_frames"]
+    overall = statistics.median(abs(float(r["shoulder_sum_avg_diff_pct"])) for r in rows)
+    quoted = f"-> {overall:.3g} %"  # the whole-table median, as computed here
+    for name, escape in (("report.md", str), ("report.html", html.escape)):
+        text = (cli_out / name).read_text(encoding="utf-8")
+        assert escape("Why our forces differ: the study's shoulder moment") in text
+        assert "It is NOT our model" in text
+        assert escape(quoted) in text
 
 
 def test_load_limit_is_consistent_with_the_sweep(cli_out: Path):

@@ -7,7 +7,10 @@
                   ──analyze(fine sweep, passive on)─┘     ├─> load sweep: first recruited /
                                                           │   saturated load, load limit
                                                           ├─> Table 2 side by side
-                                                          └─> the study's findings, by code
+                                                          ├─> the study's findings, by code
+                                                          └─> re-solved with the study's
+                                                              shoulder target M1 + M2 (a
+                                                              hypothesis, not our model)
     everything ──> DIR/{passive,no_passive}/load_{L}kg/, CSV tables, figures/, report.html/.md
 
 Each experiment is one batched :func:`armrecruit.analyze` call with all its loads, so the
@@ -31,6 +34,7 @@ import numpy as np
 
 from armrecruit.analysis.comparison import compare_table2
 from armrecruit.analysis.findings import Finding, check_findings
+from armrecruit.analysis.hypotheses import ShoulderSumHypothesis, shoulder_sum_hypothesis
 from armrecruit.analysis.recruitment import (
     CaseRecruitment,
     RecruitmentCriteria,
@@ -115,7 +119,8 @@ class ReproductionResult:
     max_isometric_force_n : Mapping of str to float
         F0 of each muscle, N.
     timings_s : Mapping of str to float
-        Wall time of each step, s (``numerical`` = analyses + sweep + tables).
+        Wall time of each step, s (``numerical`` = analyses + sweep + tables +
+        hypothesis).
     versions : Mapping of str to str
         Software versions of the run.
     out : Path or None
@@ -124,6 +129,10 @@ class ReproductionResult:
         Every file written, relative to ``out``.
     reference_moments, reference_forces : StorageTable or None
         OpenSim's results that were overlaid, as read.
+    shoulder_sum : ShoulderSumHypothesis or None
+        The study's cases and sweep re-solved with the shoulder target ``M1 + M2`` that
+        the study's text suggests (:mod:`armrecruit.analysis.hypotheses`); a hypothesis
+        about the study, not our model.
     """
 
     passive: AnalysisResult
@@ -141,6 +150,7 @@ class ReproductionResult:
     files: tuple[Path, ...] = ()
     reference_moments: StorageTable | None = None
     reference_forces: StorageTable | None = None
+    shoulder_sum: ShoulderSumHypothesis | None = None
 
     @property
     def model(self) -> ArmModel:
@@ -323,6 +333,11 @@ def reproduce(
     """Reproduce the study: its load cases with and without passive force, a fine load
     sweep, recruitment, Table 2 and findings side by side, figures and a report.
 
+    The study's cases and sweep are also re-solved once more with the shoulder target
+    ``M1 + M2`` that the study's text suggests
+    (:func:`armrecruit.analysis.hypotheses.shoulder_sum_hypothesis`): a hypothesis for why
+    its forces differ from ours, reported next to, never instead of, our model.
+
     Parameters
     ----------
     motion : path, Trajectory or None
@@ -416,7 +431,22 @@ def reproduce(
         builtin_motion=trajectory.source == BUILTIN_MOTION_NAME,
     )
     timings["tables"] = time.perf_counter() - tick
-    timings["numerical"] = timings["analyses"] + timings["sweep"] + timings["tables"]
+
+    tick = time.perf_counter()
+    shoulder_sum = shoulder_sum_hypothesis(
+        passive.cases + no_passive.cases,
+        faithful_recruitment=recruitment,
+        max_isometric_force_n=f0_n,
+        sweep_cases=() if sweep_analysis is None else sweep_analysis.cases,
+        exponent=passive.settings.exponent,
+        min_activation=passive.settings.min_activation,
+        criteria=criteria,
+        builtin_motion=trajectory.source == BUILTIN_MOTION_NAME,
+    )
+    timings["hypothesis"] = time.perf_counter() - tick
+    timings["numerical"] = (
+        timings["analyses"] + timings["sweep"] + timings["tables"] + timings["hypothesis"]
+    )
     n_cases = len(passive.cases) + len(no_passive.cases) + len(sweep_loads)
     say(
         f"solved {n_cases} load cases ({len(passive.cases)} loads x 2 passive settings"
@@ -438,6 +468,7 @@ def reproduce(
         out=None if out is None else Path(out),
         reference_moments=refs_moments,
         reference_forces=refs_forces,
+        shoulder_sum=shoulder_sum,
     )
     if out is None:
         timings["total"] = time.perf_counter() - start
@@ -459,6 +490,10 @@ def _write(
 ) -> list[Path]:
     from armrecruit.analysis.comparison import TABLE2_COLUMNS
     from armrecruit.analysis.findings import FINDING_COLUMNS
+    from armrecruit.analysis.hypotheses import (
+        SHOULDER_SUM_AGREEMENT_COLUMNS,
+        SHOULDER_SUM_TABLE2_COLUMNS,
+    )
     from armrecruit.analysis.recruitment import RECRUITMENT_COLUMNS
     from armrecruit.analysis.sweep import LOAD_LIMIT_COLUMNS, SWEEP_COLUMNS, SWEEP_MUSCLE_COLUMNS
     from armrecruit.io.results import atomic_output_dir, write_csv
@@ -481,6 +516,19 @@ def _write(
                 ("sweep.csv", SWEEP_COLUMNS, result.sweep.rows()),
                 ("sweep_muscles.csv", SWEEP_MUSCLE_COLUMNS, result.sweep.muscle_rows()),
                 ("load_limits.csv", LOAD_LIMIT_COLUMNS, result.sweep.limit_rows()),
+            ]
+        if result.shoulder_sum is not None:
+            tables += [
+                (
+                    "hypothesis_shoulder_sum.csv",
+                    SHOULDER_SUM_TABLE2_COLUMNS,
+                    result.shoulder_sum.table2_rows(),
+                ),
+                (
+                    "hypothesis_shoulder_sum_agreement.csv",
+                    SHOULDER_SUM_AGREEMENT_COLUMNS,
+                    result.shoulder_sum.agreement_rows(),
+                ),
             ]
         for name, columns, rows in tables:
             written.append(write_csv(staging / name, columns, rows))

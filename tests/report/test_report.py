@@ -61,6 +61,7 @@ def test_html_has_the_tables_findings_status_and_versions(reproduction, out_dir)
     for heading in (
         "The study&#x27;s findings, checked",
         "Table 2 side by side",
+        "Why our forces differ: the study&#x27;s shoulder moment",
         "Load sweep and load limit",
         "Recruitment per muscle and case",
         "Solver status",
@@ -74,8 +75,9 @@ def test_html_has_the_tables_findings_status_and_versions(reproduction, out_dir)
         assert html.escape(finding.evidence) in text
     parser = _Collector()
     parser.feed(text)
-    # findings, table 2, sweep (2), recruitment, solver, model (3), versions, timings
-    assert parser.tables == 11
+    # findings, table 2, shoulder-sum hypothesis (4), sweep (2), recruitment, solver,
+    # model (3), versions, timings
+    assert parser.tables == 15
 
 
 def test_markdown_links_existing_figure_files(out_dir: Path):
