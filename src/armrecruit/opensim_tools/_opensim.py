@@ -40,6 +40,7 @@ def import_opensim() -> Any:
             "installed; fix: pip install 'armrecruit[opensim]'"
         ) from error
     opensim.Logger.setLevelString("error")
+    opensim.Logger.removeFileSink()  # no opensim.log in the caller's working directory
     return opensim
 
 

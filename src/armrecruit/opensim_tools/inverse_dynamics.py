@@ -111,7 +111,6 @@ def run_opensim_inverse_dynamics(
         Negative load, unknown hand body, missing files or a bad cut-off.
     """
     osim = import_opensim()
-    osim.Logger.removeFileSink()  # no opensim.log in the caller's working directory
     load = float(load_kg)
     if not np.isfinite(load) or load < 0.0:
         raise InputError(
