@@ -1,7 +1,10 @@
 """Benchmark of the static-optimization solver on realistic arm instances.
 
 Run: ``python benchmarks/bench_solver.py [--frames N]``. The answer is checked first (KKT
-conditions on a sample, feasibility flags), then timed. Instances: 7 muscles, 2 joints,
+conditions on a sample, every frame converged), then timed: the large batch, and a
+121-frame motion (per-call overhead, compare OpenSim's 0.5-0.8 s static optimization).
+The first call reports compile time (cold, after clearing ``optimization/__pycache__``)
+or cache-load time (warm). Instances: 7 muscles, 2 joints,
 moment arms of a few cm with arm-like signs (at the elbow 4 flexors positive, 3 extensors
 negative; at the shoulder the biceps heads positive, TRIlong negative, the rest zero),
 F0 ~ 300-1000 N scaled by force-length-velocity factors, moments drawn so that most frames
@@ -83,8 +86,13 @@ def main() -> None:
         f"feasible {sol.feasible.mean():.1%}, frames with a saturated muscle {at_bound:.1%}, "
         f"mean Newton iterations {sol.iterations.mean():.2f} (max {sol.iterations.max()})"
     )
-    if worst > 1e-9:
-        raise SystemExit("KKT check failed: not timing a wrong answer")
+    counts = np.bincount(sol.status, minlength=5)
+    print(
+        f"       status counts (newton, face, boundary fallback, primal fallback, "
+        f"unconverged): {counts.tolist()}"
+    )
+    if worst > 1e-9 or not sol.converged.all():
+        raise SystemExit("check failed: not timing a wrong answer")
 
     best_kernel = np.inf
     best_full = np.inf
@@ -103,6 +111,19 @@ def main() -> None:
         f"({best_kernel:.3f} s for {n:,})"
     )
     print(f"solve_static_optimization: {n / best_full:,.0f} frames/s ({best_full:.3f} s for {n:,})")
+
+    # a motion of 121 frames: per-call overhead, best of 15 x 200 calls
+    r, fa, fp, moment = make_instances(121, seed=2)
+    calls = 200
+    best_small = np.inf
+    for _ in range(15):
+        t = time.perf_counter()
+        for _ in range(calls):
+            solve_static_optimization(
+                r, fa, fp, moment, muscle_names=MUSCLES, coordinate_names=COORDINATES
+            )
+        best_small = min(best_small, (time.perf_counter() - t) / calls)
+    print(f"solve_static_optimization: {best_small * 1e6:.0f} us per call for 121 frames")
 
     # library alternative: scipy SLSQP per frame (on a smaller count)
     count = 300

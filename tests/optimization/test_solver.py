@@ -27,6 +27,15 @@ def test_status_constants_match_kernel():
         _kernels.STATUS_FACE,
         _kernels.STATUS_FALLBACK,
     )
+    public = {
+        solver.STATUS_NEWTON, solver.STATUS_FACE, solver.STATUS_FALLBACK,
+        solver.STATUS_PRIMAL, solver.STATUS_UNCONVERGED,
+    }  # fmt: skip
+    assert len(public) == 5
+    # the kernel's internal "verify me" code is never a public status, and it sorts after
+    # STATUS_FALLBACK (the solver selects doubtful frames by status >= STATUS_FALLBACK)
+    assert _kernels.STATUS_CHECK not in public
+    assert _kernels.STATUS_CHECK > solver.STATUS_FALLBACK
 
 
 def test_two_identical_muscles_split_equally():

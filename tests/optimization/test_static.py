@@ -45,6 +45,8 @@ def test_result_fields_and_moment_balance():
     np.testing.assert_array_equal(res.moment_deficit_n_m, 0.0)
     np.testing.assert_array_equal(res.reserve_n_m, 0.0)
     assert res.muscle_names == MUSCLES and res.coordinate_names == COORDS
+    assert res.converged.shape == (200,) and res.converged.dtype == bool
+    assert res.converged.all()
 
 
 def test_passive_force_enters_as_a_fixed_term():
@@ -113,6 +115,8 @@ def test_bad_arrays():
         _solve(r, fa, fp, np.zeros((2, 3)))
     with pytest.raises(InputError, match="axes"):
         _solve(r[0], fa, fp, np.zeros((2, 2)))
+    with pytest.raises(InputError, match="1 or 2 coordinates"):
+        _solve(np.concatenate([r, r[:, :1]], axis=1), fa, fp, np.zeros((2, 3)))
     with pytest.raises(InputError, match="NaN"):
         _solve(r, fa, fp, np.full((2, 2), np.nan))
     with pytest.raises(InputError, match="names"):

@@ -2,9 +2,14 @@
 
 This module imports numba, so :mod:`armrecruit.optimization.solver` imports it only on the
 first solve (importing the package stays free of work). Every routine here works on one
-frame ``t`` of the batched arrays and is called from :func:`solve_frames`, whose ``prange``
-loop spreads frames over the cores. Frames are independent and the arithmetic is plain IEEE
-(no ``fastmath``), so results are bitwise reproducible whatever the thread count.
+frame ``t`` of the batched arrays and is called from :func:`solve_frames`, a plain loop
+over the frames. Frames are independent and the arithmetic is plain IEEE (no ``fastmath``),
+so results are bitwise reproducible and do not depend on how frames are stacked.
+
+Compile time is part of a user's first run, so the kernels are kept cheap to compile:
+single-threaded (``parallel=True`` took ~4 s more to compile, while one core already
+solves ~3 million frames/s), one signature each, and no Python wrappers for the
+internal helpers (``no_cpython_wrapper``): only :func:`solve_frames` is called from Python.
 
 Notation (one frame): ``A`` (2, m) maps activations to joint moments, ``b`` (2,) is the
 moment target, ``f(a) = a**p`` the cost, ``[lo, hi]`` the activation box, ``T`` the reserve
@@ -24,7 +29,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 # A generator g_l counts as parallel to an edge direction when |n . g_l| <= _PARALLEL_RTOL |g_l|:
 # the normal moment it could then add is below 1e-11 of its own size, far under the 1e-9
@@ -44,9 +49,12 @@ _A_REF = 1e-3
 STATUS_NEWTON = 0  # interior or boundary target, dual Newton converged
 STATUS_FACE = 1  # target projected on the zonotope boundary, face solution
 STATUS_FALLBACK = 2  # Newton did not converge; face solution on the nearest edge
+# Newton stalled within _STALL_FACTOR tol: likely right, but only the moment equations were
+# checked, so the caller verifies every KKT condition (and solves the frame again if needed).
+STATUS_CHECK = 5
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _phi(c, p, inv_pm1):
     """Unclipped primal activation of a multiplier projection ``c`` (``f'^{-1}(c)``)."""
     if c <= 0.0:
@@ -56,7 +64,7 @@ def _phi(c, p, inv_pm1):
     return (c / p) ** inv_pm1
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _w_cap(p, hi):
     """``dphi/dc`` at ``a = _A_REF hi``: the cap of the Newton weights for p > 2.
 
@@ -68,7 +76,7 @@ def _w_cap(p, hi):
     return a_ref / ((p - 1.0) * p * a_ref ** (p - 1.0))
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _dphi(a, c, p, w_cap):
     """``dphi/dc`` at a free point, capped at ``w_cap`` where it blows up (p > 2)."""
     if p == 2.0:
@@ -79,7 +87,7 @@ def _dphi(a, c, p, w_cap):
     return w if w < w_cap or p < 2.0 else w_cap
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _dcost(x, p):
     """``f'(x)`` for ``x >= 0``."""
     if p == 2.0:
@@ -89,7 +97,7 @@ def _dcost(x, p):
     return p * x ** (p - 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _evaluate(A, t, b0, b1, nu0, nu1, p, inv_pm1, lo, hi, gain, w_nominal):
     """Dual gradient and negated generalized Hessian at ``nu`` for frame ``t``."""
     m = A.shape[2]
@@ -128,9 +136,12 @@ def _evaluate(A, t, b0, b1, nu0, nu1, p, inv_pm1, lo, hi, gain, w_nominal):
     return g0, g1, h00, h01, h11
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _newton(A, t, b0, b1, p, lo, hi, gain, tol, max_iter, nu_out):
-    """Dual semi-smooth Newton for frame ``t``; returns (converged, iterations).
+    """Dual semi-smooth Newton for frame ``t``; returns (outcome, iterations).
+
+    ``outcome`` is 0 when the gradient met ``tol``, 1 when the iteration stalled within
+    ``_STALL_FACTOR tol`` (accepted, to be verified), -1 otherwise.
 
     Each step solves ``(H + delta I) d = grad D`` (H the negated generalized Hessian) and
     searches along ``d`` for a point where the directional derivative of the concave dual
@@ -228,97 +239,17 @@ def _newton(A, t, b0, b1, p, lo, hi, gain, tol, max_iter, nu_out):
             )
         nu0, nu1 = t0, t1
         g0, g1, h00, h01, h11 = g0_t, g1_t, h00_t, h01_t, h11_t
+    outcome = 0 if converged else -1
     if not converged and abs(g0) <= _STALL_FACTOR * tol and abs(g1) <= _STALL_FACTOR * tol:
         # p != 2 only: a muscle at the kink c = 0+ of a(c) = (c/p)^(1/(p-1)) (infinite slope
         # for p > 2) can stall the last digits; 100 tol = 1e-10 relative still meets KKT 1e-9.
-        converged = True
+        outcome = 1
     nu_out[t, 0] = nu0
     nu_out[t, 1] = nu1
-    return converged, it
+    return outcome, it
 
 
-@njit(cache=True)
-def _polish(A, t, b0, b1, p, lo, hi, gain, tol, nu_out, a_out, u_out):
-    """One exact KKT step for a stalled p != 2 frame; True if it then meets ``tol``.
-
-    For p > 2 a muscle whose optimal activation is ~1e-8 has ``c = p a^(p-1)`` at the
-    rounding level of ``A^T nu``: ``a(nu)`` cannot reach it and Newton stalls near 1e-9
-    relative. Taking that kink muscle ``k`` (at ``lo``, ``|c_k|`` within rounding, the one
-    most aligned with the residual ``r``) as a free variable ``x`` of zero marginal cost,
-    the linearized KKT system over the free set is::
-
-        H dnu + A_k x = r,    A_k . dnu = -c_k,    H = sum_free w_i A_i A_i^T + T^2 w_u I
-
-    solved by elimination (``x = (A_k . H^-1 r + c_k) / (A_k . H^-1 A_k)``, ``x >= 0``);
-    then ``nu += dnu``, free activations move by ``w_i A_i . dnu`` and ``a_k = lo + x``.
-    """
-    m = A.shape[2]
-    inv_pm1 = 1.0 / (p - 1.0)
-    w_cap = _w_cap(p, hi)
-    _primal(A, t, p, lo, hi, gain, nu_out, a_out, u_out)
-    nu0 = nu_out[t, 0]
-    nu1 = nu_out[t, 1]
-    g0, g1, h00, h01, h11 = _evaluate(A, t, b0, b1, nu0, nu1, p, inv_pm1, lo, hi, gain, w_cap)
-    cmax = 0.0
-    for i in range(m):
-        cmax = max(cmax, abs(A[t, 0, i] * nu0) + abs(A[t, 1, i] * nu1))
-    kink = 1e-12 * cmax
-    best = -1
-    best_align = 0.0
-    for i in range(m):
-        c = A[t, 0, i] * nu0 + A[t, 1, i] * nu1
-        if a_out[t, i] == lo and abs(c) <= kink:
-            align = abs(A[t, 0, i] * g0 + A[t, 1, i] * g1)
-            if align > best_align:
-                best_align = align
-                best = i
-    delta = _REG_RTOL * (h00 + h11) + 1e-300
-    m00 = h00 + delta
-    m11 = h11 + delta
-    det = m00 * m11 - h01 * h01
-    # H^-1 r
-    q0 = (m11 * g0 - h01 * g1) / det
-    q1 = (m00 * g1 - h01 * g0) / det
-    x = 0.0
-    if best >= 0:
-        k0 = A[t, 0, best]
-        k1 = A[t, 1, best]
-        v0 = (m11 * k0 - h01 * k1) / det
-        v1 = (m00 * k1 - h01 * k0) / det
-        ck = k0 * nu0 + k1 * nu1
-        denom = k0 * v0 + k1 * v1
-        if denom > 0.0:
-            x = (k0 * q0 + k1 * q1 + ck) / denom
-        if x > 0.0:
-            q0 -= x * v0
-            q1 -= x * v1
-        else:
-            x = 0.0
-    for i in range(m):
-        a = a_out[t, i]
-        c = A[t, 0, i] * nu0 + A[t, 1, i] * nu1
-        if lo < a < hi:
-            w = _dphi(a, c, p, np.inf)
-            y = a + w * (A[t, 0, i] * q0 + A[t, 1, i] * q1)
-            a_out[t, i] = lo if y < lo else (hi if y > hi else y)
-    if best >= 0:
-        a_out[t, best] = min(lo + x, hi)
-    nu_out[t, 0] = nu0 + q0
-    nu_out[t, 1] = nu1 + q1
-    if gain > 0.0:
-        for j in range(2):
-            sj = gain * (nu0 if j == 0 else nu1)
-            w = _dphi(abs(u_out[t, j]), abs(sj), p, np.inf) if sj != 0.0 else w_cap
-            u_out[t, j] += w * gain * (q0 if j == 0 else q1)
-    r0 = b0 - gain * u_out[t, 0]
-    r1 = b1 - gain * u_out[t, 1]
-    for i in range(m):
-        r0 -= A[t, 0, i] * a_out[t, i]
-        r1 -= A[t, 1, i] * a_out[t, i]
-    return abs(r0) <= tol and abs(r1) <= tol
-
-
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _primal(A, t, p, lo, hi, gain, nu_out, a_out, u_out):
     """Write ``a(nu)`` and ``u(nu)`` of frame ``t``."""
     m = A.shape[2]
@@ -337,7 +268,7 @@ def _primal(A, t, p, lo, hi, gain, nu_out, a_out, u_out):
             u_out[t, j] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _violation(A, t, b0, b1, lo, hi):
     """``max_n (n . b - h(n))`` over unit test directions; <= 0 iff b is in the zonotope.
 
@@ -383,7 +314,7 @@ def _violation(A, t, b0, b1, lo, hi):
     return worst
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _nearest_edge(A, t, b0, b1, lo, hi):
     """Nearest boundary point of the zonotope to ``b``: (x0, x1, edge, sign) or edge = -1.
 
@@ -444,7 +375,7 @@ def _nearest_edge(A, t, b0, b1, lo, hi):
     return x0, x1, best_edge, best_sign
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _face_solve(A, t, x0, x1, edge, sgn, p, lo, hi, rtol, a_out, nu_out):
     """Minimum-cost activations achieving the boundary point ``x`` of the edge ``edge``.
 
@@ -549,14 +480,14 @@ def _face_solve(A, t, x0, x1, edge, sgn, p, lo, hi, rtol, a_out, nu_out):
     nu_out[t, 1] = tn * ny + eta * ey
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _is_parallel(A, t, j, nx, ny):
     ax = A[t, 0, j]
     ay = A[t, 1, j]
     return abs(nx * ax + ny * ay) <= _PARALLEL_RTOL * math.sqrt(ax * ax + ay * ay)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def solve_frames(
     A, b, p, lo, hi, gain, rtol, max_iter, a_out, u_out, nu_out, target_out, dist_out, status_out,
     iter_out,
@@ -564,7 +495,7 @@ def solve_frames(
     """Solve every frame; see :func:`armrecruit.optimization.solver.solve_activations`."""
     n = A.shape[0]
     m = A.shape[2]
-    for t in prange(n):
+    for t in range(n):
         b0 = b[t, 0]
         b1 = b[t, 1]
         s0 = 0.0
@@ -588,21 +519,17 @@ def solve_frames(
         else:
             x0 = b0
             x1 = b1
-            converged, iters = _newton(A, t, b0, b1, p, lo, hi, gain, tol, max_iter, nu_out)
-            if converged:
-                _primal(A, t, p, lo, hi, gain, nu_out, a_out, u_out)
-            elif p > 2.0:
-                converged = _polish(
-                    A, t, b0, b1, p, lo, hi, gain, _STALL_FACTOR * tol, nu_out, a_out, u_out
-                )
-            else:
-                _primal(A, t, p, lo, hi, gain, nu_out, a_out, u_out)
-            if not converged:
+            outcome, iters = _newton(A, t, b0, b1, p, lo, hi, gain, tol, max_iter, nu_out)
+            # the best iterate: the answer, or the start of the caller's robust fallback
+            _primal(A, t, p, lo, hi, gain, nu_out, a_out, u_out)
+            if outcome == 1:
+                status = STATUS_CHECK
+            elif outcome < 0:
                 status = STATUS_FALLBACK
-            if not converged and gain <= 0.0:
+            if status == STATUS_FALLBACK and gain <= 0.0:
                 x0, x1, edge, sgn = _nearest_edge(A, t, b0, b1, lo, hi)
                 _face_solve(A, t, x0, x1, edge, sgn, p, lo, hi, rtol, a_out, nu_out)
-        if gain <= 0.0 and status != STATUS_NEWTON:
+        if gain <= 0.0:  # no reserves (the face solutions do not write u)
             u_out[t, 0] = 0.0
             u_out[t, 1] = 0.0
         target_out[t, 0] = x0

@@ -6,7 +6,7 @@ For every frame ``t`` (time on axis 0) it solves, with ``f(x) = |x|^p`` and ``p 
     subject to  sum_i A_ji a_i + T u_j = b_j   (j = 1, 2)
                 lo <= a_i <= hi                            (0 <= lo <= hi)
 
-Method (per frame, compiled by numba and spread over the cores, see ``_kernels.py``):
+Method (per frame, compiled by numba, see ``_kernels.py``):
 
 1. Without reserves, the achievable moments form the zonotope ``Z = {A a : lo <= a <= hi}``
    in R^2. ``b`` lies in ``Z`` iff ``n . b <= h(n)`` for every generator normal ``n`` (both
@@ -23,8 +23,15 @@ Method (per frame, compiled by numba and spread over the cores, see ``_kernels.p
    minimizes the Lagrangian, the dual ``D(nu)`` is concave with gradient ``b - A a - T u``
    and generalized Hessian ``-(sum_{free} w_i A_i A_i^T + T^2 w_u I)``, ``w = dphi/dc``.
    Newton steps on that 2x2 system, slightly shifted when the free set is rank deficient,
-   with an Armijo backtracking on ``D``, end when ``|b - A a - T u|_inf <= rtol scale``.
+   with a strong-Wolfe line search on ``D``, end when ``|b - A a - T u|_inf <= rtol scale``.
    For p = 2 the dual is piecewise quadratic and the method terminates finitely.
+4. The rare frames where Newton stalls (p != 2: a muscle at the kink ``c = 0+`` of
+   ``a(c)``, or a target within ~1e-5 N m inside the boundary; a few per million random
+   frames) are verified and, where needed, solved again one
+   by one on the primal problem (``_fallback.py``: active-set Newton, then scipy SLSQP
+   warm-started and polished) and accepted only when their KKT residual is below 1e-9.
+   A frame no method solves keeps its best point and is flagged (``converged`` false,
+   :data:`STATUS_UNCONVERGED`); nothing is raised.
 
 The KKT conditions met at the solution (``c = A^T nu``)::
 
@@ -47,12 +54,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armrecruit.errors import ConvergenceError, InputError
+from armrecruit.errors import InputError
 
 __all__ = [
     "STATUS_FACE",
     "STATUS_FALLBACK",
     "STATUS_NEWTON",
+    "STATUS_PRIMAL",
+    "STATUS_UNCONVERGED",
     "ActivationSolution",
     "KKTResiduals",
     "kkt_residuals",
@@ -64,13 +73,20 @@ STATUS_NEWTON = 0
 STATUS_FACE = 1
 """Frame outside the achievable set: target projected on the boundary, face solution."""
 STATUS_FALLBACK = 2
-"""Dual Newton stopped short; face solution on the nearest boundary edge (checked)."""
+"""Dual Newton stopped short on the boundary; face solution on the nearest edge (checked)."""
+STATUS_PRIMAL = 3
+"""Dual Newton stalled; solved by the primal fallback, KKT residual checked <= 1e-9."""
+STATUS_UNCONVERGED = 4
+"""No method met the KKT tolerance: the best point found, flagged (``converged`` false)."""
 
 # Newton stops when |b - A a - T u|_inf <= _RTOL * scale, scale = max(|b|_inf, sum_i |A_ji| hi):
 # 1e-12 sits three decades above the rounding floor of a 7-term sum (~1e-15) and three below
 # the 1e-9 relative KKT target.
 _RTOL = 1e-12
 _MAX_ITER = 100
+# KKT residual (relative, see KKTResiduals) a fallback frame must meet to count as solved:
+# the accuracy the Newton frames reach with three decades to spare.
+_FALLBACK_KKT_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -93,9 +109,13 @@ class ActivationSolution:
     feasible : ndarray of bool, shape (n,)
         ``distance <= feasibility_tol`` (always true with reserves).
     status : ndarray of int8, shape (n,)
-        :data:`STATUS_NEWTON`, :data:`STATUS_FACE` or :data:`STATUS_FALLBACK`.
+        :data:`STATUS_NEWTON`, :data:`STATUS_FACE`, :data:`STATUS_FALLBACK`,
+        :data:`STATUS_PRIMAL` or :data:`STATUS_UNCONVERGED`.
     iterations : ndarray of int32, shape (n,)
         Newton iterations taken per frame.
+    converged : ndarray of bool, shape (n,)
+        False only where no method met the KKT tolerance (:data:`STATUS_UNCONVERGED`); such
+        a frame holds the best point found, ``target`` being the moment it achieves.
     """
 
     activation: np.ndarray
@@ -106,6 +126,7 @@ class ActivationSolution:
     feasible: np.ndarray
     status: np.ndarray
     iterations: np.ndarray
+    converged: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -145,31 +166,10 @@ class KKTResiduals:
         )
 
 
-def _check_problem(
-    a_matrix: np.ndarray,
-    b: np.ndarray,
-    exponent: float,
-    lo: float,
-    hi: float,
-    gain: float | None,
-    feasibility_tol: float,
-) -> tuple[np.ndarray, np.ndarray]:
-    a_matrix = np.asarray(a_matrix, dtype=np.float64)
-    b = np.asarray(b, dtype=np.float64)
-    if a_matrix.ndim != 3:
-        raise InputError(
-            f"expected a matrix of shape (n, k, m), found shape {a_matrix.shape}; "
-            "fix: stack frames on axis 0"
-        )
-    n, k, m = a_matrix.shape
-    if k not in (1, 2):
-        raise InputError(f"expected k = 1 or 2 coordinates, found k = {k}; fix: pass one arm")
-    if b.shape != (n, k):
-        raise InputError(
-            f"expected moments of shape {(n, k)}, found {b.shape}; fix: one row per frame"
-        )
-    if not (np.isfinite(a_matrix).all() and np.isfinite(b).all()):
-        raise InputError("expected finite inputs, found NaN or inf; fix: clean the input")
+def _check_options(
+    exponent: float, lo: float, hi: float, gain: float | None, feasibility_tol: float
+) -> None:
+    """Raise :class:`InputError` for an impossible exponent, box, reserve gain or tolerance."""
     if not (np.isfinite(exponent) and exponent > 1.0):
         raise InputError(f"expected exponent p > 1, found {exponent}; fix: use p = 2")
     if not (np.isfinite(lo) and np.isfinite(hi) and 0.0 <= lo <= hi):
@@ -184,10 +184,27 @@ def _check_problem(
         raise InputError(
             f"expected feasibility_tol >= 0, found {feasibility_tol}; fix: use 1e-6 N m"
         )
-    if k == 1:  # a zero second row: its moment is 0, so it never constrains anything
-        a_matrix = np.concatenate([a_matrix, np.zeros((n, 1, m))], axis=1)
-        b = np.concatenate([b, np.zeros((n, 1))], axis=1)
-    return np.ascontiguousarray(a_matrix), np.ascontiguousarray(b)
+
+
+def _check_arrays(a_matrix: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``A`` (n, k, m) and ``b`` (n, k) as float64 (no copy when they already are)."""
+    a_matrix = np.asarray(a_matrix, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    if a_matrix.ndim != 3:
+        raise InputError(
+            f"expected a matrix of shape (n, k, m), found shape {a_matrix.shape}; "
+            "fix: stack frames on axis 0"
+        )
+    n, k, _ = a_matrix.shape
+    if k not in (1, 2):
+        raise InputError(f"expected k = 1 or 2 coordinates, found k = {k}; fix: pass one arm")
+    if b.shape != (n, k):
+        raise InputError(
+            f"expected moments of shape {(n, k)}, found {b.shape}; fix: one row per frame"
+        )
+    if not (np.isfinite(a_matrix).all() and np.isfinite(b).all()):
+        raise InputError("expected finite inputs, found NaN or inf; fix: clean the input")
+    return a_matrix, b
 
 
 def solve_activations(
@@ -228,20 +245,39 @@ def solve_activations(
     ------
     InputError
         Bad shapes, non-finite values, ``p <= 1``, an empty or negative box, ``T <= 0``.
-    ConvergenceError
-        A frame that neither converged nor lies on the boundary (a defect, never input).
+        A frame that does not converge raises nothing: see ``converged``.
 
     Notes
     -----
     See the module docstring for the method; runtime follows the number of Newton steps
-    each frame needs (typically 2-5 for p = 2), not the worst frame.
+    each frame needs (typically 1-5 for p = 2), not the worst frame. The fallback costs
+    about a millisecond per frame but runs on a few frames per million.
     """
     lo = float(min_activation)
     hi = float(max_activation)
     p = float(exponent)
-    a2, b2 = _check_problem(a_matrix, b, p, lo, hi, reserve_gain, feasibility_tol)
-    k_in = np.shape(b)[1]
-    n, _, m = a2.shape
+    _check_options(p, lo, hi, reserve_gain, feasibility_tol)
+    a_matrix, b = _check_arrays(a_matrix, b)
+    return _solve(a_matrix, b, p, lo, hi, reserve_gain, feasibility_tol)
+
+
+def _solve(
+    a_matrix: np.ndarray,
+    b: np.ndarray,
+    p: float,
+    lo: float,
+    hi: float,
+    reserve_gain: float | None,
+    feasibility_tol: float,
+) -> ActivationSolution:
+    """:func:`solve_activations` on inputs already checked (float64, finite, shapes)."""
+    n, k_in, m = a_matrix.shape
+    if k_in == 1:  # a zero second row: its moment is 0, so it never constrains anything
+        a2 = np.concatenate([a_matrix, np.zeros((n, 1, m))], axis=1)
+        b2 = np.concatenate([b, np.zeros((n, 1))], axis=1)
+    else:
+        a2 = np.ascontiguousarray(a_matrix)
+        b2 = np.ascontiguousarray(b)
     gain = 0.0 if reserve_gain is None else float(reserve_gain)
 
     from armrecruit.optimization import _kernels  # numba: imported on first solve only
@@ -257,28 +293,114 @@ def solve_activations(
         a2, b2, p, lo, hi, gain, _RTOL, _MAX_ITER,
         activation, reserve, multiplier, target, distance, status, iterations,
     )  # fmt: skip
-    if gain > 0.0:
-        bad = status == STATUS_FALLBACK
-    else:
-        # a fallback frame must really sit on the boundary: its target within tolerance
-        bad = (status == STATUS_FALLBACK) & (distance > max(feasibility_tol, 1e-9))
-    if bad.any():
-        first = int(np.flatnonzero(bad)[0])
-        raise ConvergenceError(
-            f"expected dual Newton to converge, found {int(bad.sum())} frames that did not "
-            f"(first: frame {first}); fix: report this input as a solver defect"
-        )
+    # STATUS_FALLBACK, or STATUS_CHECK (> FALLBACK): a frame the kernel may not have solved
+    doubtful = status >= STATUS_FALLBACK
+    if doubtful.any():
+        _settle_doubtful(
+            a2, b2, np.flatnonzero(doubtful), p, lo, hi, gain, feasibility_tol,
+            activation, reserve, multiplier, target, distance, status,
+        )  # fmt: skip
+    converged = status != STATUS_UNCONVERGED
     feasible = np.ones(n, dtype=bool) if gain > 0.0 else distance <= feasibility_tol
+    if k_in == 1:
+        reserve, multiplier, target = reserve[:, :1], multiplier[:, :1], target[:, :1]
     return ActivationSolution(
         activation=activation,
-        reserve=reserve[:, :k_in].copy(),
-        multiplier=multiplier[:, :k_in].copy(),
-        target=target[:, :k_in].copy(),
+        reserve=reserve,
+        multiplier=multiplier,
+        target=target,
         distance=distance,
         feasible=feasible,
         status=status,
         iterations=iterations,
+        converged=converged,
     )
+
+
+def _settle_doubtful(
+    a2: np.ndarray,
+    b2: np.ndarray,
+    frames: np.ndarray,
+    p: float,
+    lo: float,
+    hi: float,
+    gain: float,
+    feasibility_tol: float,
+    activation: np.ndarray,
+    reserve: np.ndarray,
+    multiplier: np.ndarray,
+    target: np.ndarray,
+    distance: np.ndarray,
+    status: np.ndarray,
+) -> None:
+    """Verify, and where needed solve again, the kernel's doubtful ``frames`` (in place).
+
+    A frame the kernel accepted on a stalled iteration (``STATUS_CHECK``) keeps its answer
+    if every KKT condition holds to :data:`_FALLBACK_KKT_RTOL` (status back to Newton). A
+    :data:`STATUS_FALLBACK` frame without reserves is right if its face solution sits on the
+    boundary, within tolerance of the target. Every other one goes to the robust fallback.
+    """
+    from armrecruit.optimization import _kernels
+
+    checked = frames[status[frames] == _kernels.STATUS_CHECK]
+    stalled = [frames[status[frames] == STATUS_FALLBACK]]
+    if gain <= 0.0:
+        # a face solution is right only if it really sits on the boundary (target within
+        # tolerance); a frame farther inside needs the robust method
+        stalled[0] = stalled[0][distance[stalled[0]] > max(feasibility_tol, 1e-9)]
+    if checked.size:
+        worst = kkt_residuals(
+            a2[checked], target[checked], activation[checked], multiplier[checked],
+            reserve[checked], exponent=p, min_activation=lo, max_activation=hi,
+            reserve_gain=gain if gain > 0.0 else None,
+        ).worst  # fmt: skip
+        status[checked] = STATUS_NEWTON
+        stalled.append(checked[~(worst <= _FALLBACK_KKT_RTOL)])
+    _refine_stalled(
+        a2, b2, np.concatenate(stalled), p, lo, hi, gain,
+        activation, reserve, multiplier, target, distance, status,
+    )  # fmt: skip
+
+
+def _refine_stalled(
+    a2: np.ndarray,
+    b2: np.ndarray,
+    frames: np.ndarray,
+    p: float,
+    lo: float,
+    hi: float,
+    gain: float,
+    activation: np.ndarray,
+    reserve: np.ndarray,
+    multiplier: np.ndarray,
+    target: np.ndarray,
+    distance: np.ndarray,
+    status: np.ndarray,
+) -> None:
+    """Solve the stalled ``frames`` again with the robust fallback, writing in place.
+
+    The moment ``b`` of a stalled frame is achievable (reserves, or inside the zonotope by
+    the kernel's exact test), so the fallback aims at ``b`` itself. A frame it solves gets
+    :data:`STATUS_PRIMAL` and distance 0; one it does not keeps the best point, with
+    ``target`` the moment that point achieves, and :data:`STATUS_UNCONVERGED`.
+    """
+    from armrecruit.optimization._fallback import solve_frame  # scipy: only when needed
+
+    for t in frames:  # a few frames per million: the per-frame loop is off the hot path
+        best, ok = solve_frame(
+            a2[t], b2[t], activation[t], reserve[t],
+            exponent=p, lo=lo, hi=hi, gain=gain, rtol=_FALLBACK_KKT_RTOL,
+        )  # fmt: skip
+        activation[t] = best.activation
+        reserve[t] = best.reserve
+        multiplier[t] = best.multiplier
+        if ok:
+            target[t] = b2[t]
+            status[t] = STATUS_PRIMAL
+        else:
+            target[t] = a2[t] @ best.activation + gain * best.reserve
+            status[t] = STATUS_UNCONVERGED
+        distance[t] = float(np.hypot(*(b2[t] - target[t])))
 
 
 def kkt_residuals(

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armrecruit.errors import InputError
-from armrecruit.optimization.solver import solve_activations
+from armrecruit.optimization.solver import _check_options, _solve
 
 __all__ = ["StaticOptimizationResult", "solve_static_optimization"]
 
@@ -47,6 +47,9 @@ class StaticOptimizationResult:
         ``M_j - achieved`` (N m); zero where feasible.
     at_upper_bound : ndarray of bool, shape (n, m)
     muscle_names, coordinate_names : tuple of str
+    converged : ndarray of bool, shape (n,)
+        False where no solver method met the KKT tolerance (a few frames per million at
+        worst, none seen in tests): that frame holds the best point found, never raises.
     """
 
     activation: np.ndarray
@@ -58,6 +61,7 @@ class StaticOptimizationResult:
     at_upper_bound: np.ndarray
     muscle_names: tuple[str, ...]
     coordinate_names: tuple[str, ...]
+    converged: np.ndarray
 
 
 def _as_array(name: str, value: np.ndarray, ndim: int) -> np.ndarray:
@@ -126,6 +130,11 @@ def solve_static_optimization(
     fp = _as_array("passive_force_n", passive_force_n, 2)
     moment = _as_array("joint_moment_n_m", joint_moment_n_m, 2)
     n, k, m = r.shape
+    if k not in (1, 2):
+        raise InputError(
+            f"expected moment_arm_m with 1 or 2 coordinates (axis 1), found {k}; "
+            "fix: pass one arm's shoulder and elbow"
+        )
     for name, arr, shape in (
         ("active_force_n", fa, (n, m)),
         ("passive_force_n", fp, (n, m)),
@@ -147,30 +156,29 @@ def solve_static_optimization(
         raise InputError(
             f"expected a positive reserve torque, found {reserves_n_m}; fix: pass None for none"
         )
+    lo = float(min_activation)
+    hi = float(max_activation)
+    p = float(exponent)
+    _check_options(p, lo, hi, reserves_n_m, feasibility_tol_n_m)
+    # the inputs are checked above: solve directly, without a second validation pass
     a_matrix = r * fa[:, None, :]
     target = moment - np.einsum("nkm,nm->nk", r, fp)
-    sol = solve_activations(
-        a_matrix,
-        target,
-        exponent=exponent,
-        min_activation=min_activation,
-        max_activation=max_activation,
-        reserve_gain=reserves_n_m,
-        feasibility_tol=feasibility_tol_n_m,
-    )
+    sol = _solve(a_matrix, target, p, lo, hi, reserves_n_m, feasibility_tol_n_m)
     a = sol.activation
     force = a * fa + fp
     reserve = np.zeros((n, k)) if reserves_n_m is None else sol.reserve * float(reserves_n_m)
     achieved = np.einsum("nkm,nm->nk", r, force) + reserve
-    deficit = np.where(sol.feasible[:, None], 0.0, moment - achieved)
+    residual = achieved - moment
+    deficit = np.where(sol.feasible[:, None], 0.0, -residual)
     return StaticOptimizationResult(
         activation=a,
         muscle_force_n=force,
         reserve_n_m=reserve,
         feasible=sol.feasible,
-        max_residual_n_m=np.abs(achieved - moment).max(axis=1),
+        max_residual_n_m=np.abs(residual).max(axis=1),
         moment_deficit_n_m=deficit,
-        at_upper_bound=a >= float(max_activation) - _UPPER_ATOL,
+        at_upper_bound=a >= hi - _UPPER_ATOL,
         muscle_names=muscle_names,
         coordinate_names=coordinate_names,
+        converged=sol.converged,
     )

@@ -1,0 +1,42 @@
+"""The optimization package exports its public names lazily and imports no numba."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import armrecruit.optimization as optimization
+from armrecruit.optimization import solver, static
+
+
+def test_every_exported_name_resolves_to_its_module() -> None:
+    for name in optimization.__all__:
+        module = solver if hasattr(solver, name) else static
+        assert getattr(optimization, name) is getattr(module, name), name
+        assert name in module.__all__, name
+
+
+def test_all_lists_every_public_name_of_the_modules() -> None:
+    assert set(optimization.__all__) == set(solver.__all__) | set(static.__all__)
+    assert sorted(dir(optimization)) == sorted(optimization.__all__)
+    assert set(optimization._LAZY) == set(optimization.__all__)
+
+
+def test_importing_the_package_or_its_modules_loads_no_numba_or_scipy() -> None:
+    code = (
+        "import sys\n"
+        "import armrecruit.optimization as o, armrecruit.optimization.static\n"
+        "o.StaticOptimizationResult, o.kkt_residuals\n"
+        "print(','.join(m for m in ('numba', 'scipy') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""
+
+
+def test_unknown_attribute_raises_attribute_error() -> None:
+    try:
+        optimization.no_such_thing  # noqa: B018
+    except AttributeError as error:
+        assert "no_such_thing" in str(error)
+    else:  # pragma: no cover
+        raise AssertionError("expected AttributeError")
