@@ -1,8 +1,9 @@
 """Command-line interface: parses arguments and calls the pipeline, nothing else.
 
 Exit codes: 0 success; 1 the run finished but some frames were infeasible (the muscles
-cannot produce the moments; see ``frame_status.csv``); 2 bad input (one line on stderr, no
-output written); 3 an internal error (one line; ``ARMRECRUIT_DEBUG=1`` shows the traceback).
+cannot produce the moments) or, rarely, not converged (see ``frame_status.csv``); 2 bad
+input (one line on stderr, no output written); 3 an internal error (one line;
+``ARMRECRUIT_DEBUG=1`` shows the traceback).
 """
 
 from __future__ import annotations
@@ -14,8 +15,14 @@ import traceback
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from armrecruit.errors import ArmRecruitError, InputError, OptionalDependencyError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+
+    from armrecruit.pipeline import CaseResult
 
 __all__ = ["main"]
 
@@ -223,23 +230,27 @@ def _run_moments(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _infeasible_summary(cases: Sequence[object]) -> str | None:
+def _frames_text(case: CaseResult, frames: np.ndarray) -> str:
+    time_s = case.time_s[frames]
+    passive = "" if case.passive else " (no passive)"
+    span = f"t = {time_s[0]:.3f}-{time_s[-1]:.3f} s"
+    return f"{case.load_kg:g} kg{passive}: {frames.size} frames, {span}"
+
+
+def _status_summary(cases: Sequence[CaseResult]) -> str | None:
+    """One line on the frames that are not valid solutions, or None when all are."""
+    infeasible = [_frames_text(c, c.infeasible_frames) for c in cases if c.infeasible_frames.size]
+    unconverged = [
+        _frames_text(c, c.unconverged_frames) for c in cases if c.unconverged_frames.size
+    ]
     parts = []
-    for case in cases:
-        frames = case.infeasible_frames  # type: ignore[attr-defined]
-        if frames.size:
-            time_s = case.time_s[frames]  # type: ignore[attr-defined]
-            passive = "" if getattr(case, "passive", True) else " (no passive)"
-            parts.append(
-                f"{case.load_kg:g} kg{passive}: {frames.size} frames, "  # type: ignore[attr-defined]
-                f"t = {time_s[0]:.3f}-{time_s[-1]:.3f} s"
-            )
-    if not parts:
-        return None
-    return (
-        "infeasible frames (the muscles cannot produce the moments; see frame_status.csv): "
-        + "; ".join(parts)
-    )
+    if infeasible:
+        parts.append(
+            "infeasible frames (the muscles cannot produce the moments): " + "; ".join(infeasible)
+        )
+    if unconverged:
+        parts.append("frames where the solver did not converge: " + "; ".join(unconverged))
+    return " | ".join(parts) + "; see frame_status.csv" if parts else None
 
 
 def _run_analyze(args: argparse.Namespace) -> int:
@@ -262,7 +273,7 @@ def _run_analyze(args: argparse.Namespace) -> int:
     with atomic_output_dir(args.out) as staging:
         write_analysis(result, staging)
     print(f"{PROG}: wrote {len(result.cases)} load case(s) to {args.out}")
-    message = _infeasible_summary(result.cases)
+    message = _status_summary(result.cases)
     if message:
         print(f"{PROG}: {message}", file=sys.stderr)
         return EXIT_INFEASIBLE

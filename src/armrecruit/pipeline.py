@@ -261,6 +261,11 @@ class CaseResult:
         return np.flatnonzero(~self.optimization.feasible)
 
     @property
+    def unconverged_frames(self) -> np.ndarray:
+        """Indices of the frames where no solver reached the KKT tolerance (rare, p != 2)."""
+        return np.flatnonzero(~self.optimization.converged)
+
+    @property
     def all_feasible(self) -> bool:
         return bool(self.optimization.feasible.all())
 

@@ -59,7 +59,11 @@ CASES: dict[str, Callable[[Path], list[str]]] = {
     "binary file": lambda d: ["moments", str(_write(d, "bin.mot", bytes(range(256)) * 4))],
     "no endheader": lambda d: [
         "moments",
-        str(_write(d, "noend.mot", "Coordinates\nversion=1\ninDegrees=yes\n" + "\n".join(_good_rows()))),
+        str(
+            _write(
+                d, "noend.mot", "Coordinates\nversion=1\ninDegrees=yes\n" + "\n".join(_good_rows())
+            )
+        ),
     ],
     "short row": lambda d: [
         "moments",
@@ -67,7 +71,9 @@ CASES: dict[str, Callable[[Path], list[str]]] = {
     ],
     "non-numeric cell": lambda d: [
         "moments",
-        str(_write(d, "text.mot", _mot([*_good_rows()[:5], "0.0417\tabc\t3.0", *_good_rows()[6:]]))),
+        str(
+            _write(d, "text.mot", _mot([*_good_rows()[:5], "0.0417\tabc\t3.0", *_good_rows()[6:]]))
+        ),
     ],
     "NaN cell": lambda d: [
         "moments",
@@ -93,7 +99,9 @@ CASES: dict[str, Callable[[Path], list[str]]] = {
     "too few frames": lambda d: ["moments", str(_write(d, "few.mot", _mot(_good_rows(3))))],
     "no angle unit": lambda d: [
         "moments",
-        str(_write(d, "unit.mot", _mot(_good_rows(), header="Coordinates\nversion=1\nendheader\n"))),
+        str(
+            _write(d, "unit.mot", _mot(_good_rows(), header="Coordinates\nversion=1\nendheader\n"))
+        ),
     ],
     "negative load": lambda d: ["moments", "--load-kg", "-2"],
     "unknown model": lambda d: ["moments", "--model", "gorilla"],

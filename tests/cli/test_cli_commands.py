@@ -70,18 +70,35 @@ def test_analyze_writes_muscle_files_and_summary(tmp_path: Path) -> None:
     assert main(["analyze", "--load-kg", "0", "2", "--out", str(out)]) == 0
     case = out / "load_2kg"
     for name in ("muscle_forces.sto", "activations.sto", "passive_forces.sto"):
-        assert _columns(case / name) == ("BIClong", "BICshort", "BRA", "BRD", "TRIlong", "TRIlat", "TRImed")
+        assert _columns(case / name) == (
+            "BIClong",
+            "BICshort",
+            "BRA",
+            "BRD",
+            "TRIlong",
+            "TRIlat",
+            "TRImed",
+        )
     with (case / "frame_status.csv").open() as handle:
         status = list(csv.DictReader(handle))
     assert len(status) == 121
-    assert {"time", "feasible", "max_residual_n_m", "moment_deficit_n_m",
-            "reserve_r_shoulder_elev_n_m", "reserve_r_elbow_flex_n_m",
-            "muscles_at_upper_bound"} <= set(status[0])
-    assert all(row["feasible"] == "true" for row in status)
+    assert {
+        "time",
+        "feasible",
+        "converged",
+        "max_residual_n_m",
+        "moment_deficit_n_m",
+        "reserve_r_shoulder_elev_n_m",
+        "reserve_r_elbow_flex_n_m",
+        "muscles_at_upper_bound",
+    } <= set(status[0])
+    assert all(row["feasible"] == "true" and row["converged"] == "true" for row in status)
     with (out / "summary.csv").open() as handle:
         summary = list(csv.DictReader(handle))
     assert len(summary) == 2 * 7
-    assert {"muscle", "load_kg", "passive", "avg_force_n", "max_force_n", "max_activation"} <= set(summary[0])
+    assert {"muscle", "load_kg", "passive", "avg_force_n", "max_force_n", "max_activation"} <= set(
+        summary[0]
+    )
 
 
 def test_analyze_exit_1_when_frames_are_infeasible(
@@ -100,7 +117,9 @@ def test_analyze_exit_1_when_frames_are_infeasible(
 
 def test_reserves_make_every_frame_feasible(tmp_path: Path) -> None:
     out = tmp_path / "reserves"
-    code = main(["analyze", "--model", "arm26", "--load-kg", "40", "--reserves", "10", "--out", str(out)])
+    code = main(
+        ["analyze", "--model", "arm26", "--load-kg", "40", "--reserves", "10", "--out", str(out)]
+    )
     assert code == 0
     with (out / "load_40kg" / "frame_status.csv").open() as handle:
         status = list(csv.DictReader(handle))

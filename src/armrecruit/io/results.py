@@ -152,7 +152,8 @@ def write_muscle_results(
 
 
 def write_frame_status(folder: Path, time_s: np.ndarray, result: StaticOptimizationResult) -> Path:
-    """``frame_status.csv``: per frame feasibility, residual, deficit, reserves, saturation.
+    """``frame_status.csv``: per frame feasibility, convergence, residual, deficit, reserves,
+    saturation.
 
     ``moment_deficit_n_m`` is the largest |deficit| over the coordinates (0 where the frame
     is feasible); the per-coordinate deficits follow as ``moment_deficit_<coord>_n_m``.
@@ -161,6 +162,7 @@ def write_frame_status(folder: Path, time_s: np.ndarray, result: StaticOptimizat
     columns = [
         "time",
         "feasible",
+        "converged",
         "max_residual_n_m",
         "moment_deficit_n_m",
         *(f"moment_deficit_{c}_n_m" for c in coords),
@@ -174,6 +176,7 @@ def write_frame_status(folder: Path, time_s: np.ndarray, result: StaticOptimizat
         row: dict[str, Any] = {
             "time": float(time),
             "feasible": bool(result.feasible[frame]),
+            "converged": bool(result.converged[frame]),
             "max_residual_n_m": float(result.max_residual_n_m[frame]),
             "moment_deficit_n_m": float(deficit_max[frame]),
             "muscles_at_upper_bound": ";".join(names[result.at_upper_bound[frame]]),
