@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+
 def preset_tables(preset: str) -> dict[str, Any]:
     """The ``[[muscles]]`` and ``[geometry]`` tables of one shipped model preset."""
     from importlib.resources import files

@@ -55,6 +55,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from armrecruit.errors import InputError
+from armrecruit.model._identity_cache import IdentityCache
 
 if TYPE_CHECKING:
     from armrecruit.kinematics.derivatives import Kinematics
@@ -212,6 +213,27 @@ def chain_coefficients(model: ArmModel, *, load_kg: float = 0.0) -> ChainCoeffic
     return ChainCoefficients(m11=m11, m12=m12, m22=m22, g1s=g1s, g1c=g1c, g2=g2)
 
 
+# chain_coefficients per (model object, load): the model is immutable and the coefficients
+# cost more than the frames of a short motion
+_COEFFICIENTS: IdentityCache[ChainCoefficients] = IdentityCache()
+
+
+def _cached_chain_coefficients(model: ArmModel, load_kg: float) -> ChainCoefficients:
+    """:func:`chain_coefficients` computed once per model object and checked load.
+
+    The cached arrays are read-only (the public function returns fresh, writable ones).
+    """
+    load = _check_load(load_kg)
+
+    def build() -> ChainCoefficients:
+        cf = chain_coefficients(model, load_kg=load)
+        for array in (cf.m11, cf.m12, cf.g1s, cf.g1c, cf.g2):
+            array.setflags(write=False)
+        return cf
+
+    return _COEFFICIENTS.get(model, load, build)
+
+
 def _cos_sin(angle_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """cos and sin from the half-angle tangent t = tan(q/2): c = (1 - t^2)/(1 + t^2),
     s = 2t/(1 + t^2). One vectorized tan is ~3x faster than one sin in numpy (and this
@@ -223,21 +245,22 @@ def _cos_sin(angle_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return (1.0 - t2) * inv, (2.0 * t) * inv
 
 
-def _tau_block(cf: ChainCoefficients, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
-               out: np.ndarray) -> None:
+def _tau_block(
+    cf: ChainCoefficients, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, out: np.ndarray
+) -> None:
     """tau = M qdd + C + G for one block of frames, written into ``out`` (n, 2)."""
-    q1, q2 = q[:, 0], q[:, 1]
-    (c1, s1), (c, s) = _cos_sin(q1), _cos_sin(q2)
+    # both angles in one pass, as contiguous rows (q1 then q2)
+    (c1, c), (s1, s) = _cos_sin(np.ascontiguousarray(q.T))
     cos2 = c * c - s * s
     sin2 = 2.0 * c * s
-    m11, m12, g1s, g1c, g2 = cf.m11, cf.m12, cf.g1s, cf.g1c, cf.g2
+    # Python floats: cheaper to broadcast than numpy scalars, same values
+    m11, m12, g1s, g1c, g2 = (a.tolist() for a in (cf.m11, cf.m12, cf.g1s, cf.g1c, cf.g2))
     big_m11 = m11[0] + m11[1] * c + m11[2] * s + m11[3] * cos2 + m11[4] * sin2
     dm11 = m11[2] * c - m11[1] * s + (2.0 * m11[4]) * cos2 - (2.0 * m11[3]) * sin2
     big_m12 = m12[0] + m12[1] * c + m12[2] * s
     dm12 = m12[2] * c - m12[1] * s
     gv1 = s1 * (g1s[0] + g1s[1] * c + g1s[2] * s) - c1 * (g1c[0] + g1c[1] * c + g1c[2] * s)
-    gv2 = (g2[0] * s + g2[1] * c + c1 * (g2[2] * s + g2[3] * c)
-           + s1 * (g2[4] * s + g2[5] * c))
+    gv2 = g2[0] * s + g2[1] * c + c1 * (g2[2] * s + g2[3] * c) + s1 * (g2[4] * s + g2[5] * c)
     qd1, qd2, qdd1, qdd2 = qd[:, 0], qd[:, 1], qdd[:, 0], qdd[:, 1]
     out[:, 0] = big_m11 * qdd1 + big_m12 * qdd2 + (dm11 * qd1 + dm12 * qd2) * qd2 + gv1
     out[:, 1] = big_m12 * qdd1 + cf.m22 * qdd2 - 0.5 * dm11 * qd1 * qd1 + gv2
@@ -258,8 +281,14 @@ def _check_state(name: str, array: np.ndarray, n: int | None) -> np.ndarray:
     return array
 
 
-def generalized_forces(model: ArmModel, q_rad: np.ndarray, qd_rad_s: np.ndarray,
-                       qdd_rad_s2: np.ndarray, *, load_kg: float = 0.0) -> np.ndarray:
+def generalized_forces(
+    model: ArmModel,
+    q_rad: np.ndarray,
+    qd_rad_s: np.ndarray,
+    qdd_rad_s2: np.ndarray,
+    *,
+    load_kg: float = 0.0,
+) -> np.ndarray:
     """Generalized forces tau = M(q) qdd + C(q, qd) + G(q) of the arm (array interface).
 
     Parameters
@@ -281,7 +310,7 @@ def generalized_forces(model: ArmModel, q_rad: np.ndarray, qd_rad_s: np.ndarray,
     InputError
         Wrong shapes, non-finite values or a negative load.
     """
-    cf = chain_coefficients(model, load_kg=load_kg)
+    cf = _cached_chain_coefficients(model, load_kg)
     q = _check_state("q_rad", q_rad, None)
     n = q.shape[0]
     qd = _check_state("qd_rad_s", qd_rad_s, n)
@@ -293,8 +322,8 @@ def generalized_forces(model: ArmModel, q_rad: np.ndarray, qd_rad_s: np.ndarray,
         stop = start + _BLOCK_FRAMES
         _tau_block(cf, q[start:stop], qd[start:stop], qdd[start:stop], out[start:stop])
 
-    workers = min(os.cpu_count() or 1, len(starts))
-    if n < _THREAD_MIN_FRAMES or workers < 2:
+    workers = 1 if n < _THREAD_MIN_FRAMES else min(os.cpu_count() or 1, len(starts))
+    if workers < 2:
         for start in starts:
             run(start)
     else:  # numpy's ufuncs release the GIL: blocks run in parallel
@@ -324,8 +353,13 @@ def mass_matrix(model: ArmModel, q_rad: np.ndarray, *, load_kg: float = 0.0) -> 
     q2 = _check_state("q_rad", q_rad, None)[:, 1]
     c, s = np.cos(q2), np.sin(q2)
     out = np.empty((q2.shape[0], 2, 2))
-    out[:, 0, 0] = (cf.m11[0] + cf.m11[1] * c + cf.m11[2] * s + cf.m11[3] * np.cos(2 * q2)
-                    + cf.m11[4] * np.sin(2 * q2))
+    out[:, 0, 0] = (
+        cf.m11[0]
+        + cf.m11[1] * c
+        + cf.m11[2] * s
+        + cf.m11[3] * np.cos(2 * q2)
+        + cf.m11[4] * np.sin(2 * q2)
+    )
     out[:, 0, 1] = out[:, 1, 0] = cf.m12[0] + cf.m12[1] * c + cf.m12[2] * s
     out[:, 1, 1] = cf.m22
     return out
@@ -342,8 +376,9 @@ def _coordinate_columns(model: ArmModel, names: tuple[str, ...]) -> list[int]:
     return [names.index(c) for c in model.coordinates]
 
 
-def _moments(model: ArmModel, kinematics: Kinematics, load_kg: float,
-             forces: Callable[..., np.ndarray]) -> JointMoments:
+def _moments(
+    model: ArmModel, kinematics: Kinematics, load_kg: float, forces: Callable[..., np.ndarray]
+) -> JointMoments:
     load = _check_load(load_kg)
     cols = _coordinate_columns(model, tuple(kinematics.names))
     time_s = np.asarray(kinematics.time_s, dtype=float)
@@ -353,14 +388,21 @@ def _moments(model: ArmModel, kinematics: Kinematics, load_kg: float,
             f"expected time_s (n,) and q_rad (n, k) with the same n, found {time_s.shape} and "
             f"{q.shape}; fix: build the kinematics with compute_kinematics"
         )
-    moment = forces(model, q[:, cols], np.asarray(kinematics.qd_rad_s)[:, cols],
-                    np.asarray(kinematics.qdd_rad_s2)[:, cols], load_kg=load)
-    return JointMoments(time_s=time_s.copy(), moment_n_m=moment, names=model.coordinates,
-                        load_kg=load)
+    moment = forces(
+        model,
+        q[:, cols],
+        np.asarray(kinematics.qd_rad_s)[:, cols],
+        np.asarray(kinematics.qdd_rad_s2)[:, cols],
+        load_kg=load,
+    )
+    return JointMoments(
+        time_s=time_s.copy(), moment_n_m=moment, names=model.coordinates, load_kg=load
+    )
 
 
-def inverse_dynamics(model: ArmModel, kinematics: Kinematics, *,
-                     load_kg: float = 0.0) -> JointMoments:
+def inverse_dynamics(
+    model: ArmModel, kinematics: Kinematics, *, load_kg: float = 0.0
+) -> JointMoments:
     """Joint moments that produce the given motion (exact 3-D two-revolute chain).
 
     Parameters
@@ -417,6 +459,7 @@ def planar_model(model: ArmModel) -> ArmModel:
         Same masses and inertias; axes (0, 0, 1); COMs, elbow centre and hand point with
         their z component set to 0 (only I_zz then enters the dynamics).
     """
+
     def flat(v: np.ndarray) -> np.ndarray:
         out = np.array(v, dtype=float)
         out[2] = 0.0
@@ -426,14 +469,21 @@ def planar_model(model: ArmModel) -> ArmModel:
     z = np.array([0.0, 0.0, 1.0])
     z.setflags(write=False)
     segments = tuple(replace(seg, com_m=flat(seg.com_m)) for seg in model.segments)
-    joints = tuple(replace(j, axis=z, parent_offset_m=flat(j.parent_offset_m))
-                   for j in model.joints)
-    return replace(model, name=f"{model.name}-planar", segments=segments, joints=joints,
-                   hand_point_m=flat(model.hand_point_m))
+    joints = tuple(
+        replace(j, axis=z, parent_offset_m=flat(j.parent_offset_m)) for j in model.joints
+    )
+    return replace(
+        model,
+        name=f"{model.name}-planar",
+        segments=segments,
+        joints=joints,
+        hand_point_m=flat(model.hand_point_m),
+    )
 
 
-def planar_inverse_dynamics(model: ArmModel, kinematics: Kinematics, *,
-                            load_kg: float = 0.0) -> JointMoments:
+def planar_inverse_dynamics(
+    model: ArmModel, kinematics: Kinematics, *, load_kg: float = 0.0
+) -> JointMoments:
     """Joint moments of the strictly planar variant of ``model`` (see :func:`planar_model`).
 
     For comparison only: arm26's axes are tilted 3.4 and 3.5 deg from z and its hand point

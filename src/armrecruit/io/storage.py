@@ -150,6 +150,41 @@ def _check_count(header: dict[str, str], key: str, actual: int, what: str, path:
         )
 
 
+def _parse_plain_block(lines: list[str], n_columns: int) -> np.ndarray | None:
+    """The data rows in one ``np.loadtxt`` call, or None when the careful reader must decide.
+
+    Used only when nothing can go wrong: printable-ASCII lines (so that whitespace and
+    numbers mean the same to ``loadtxt`` as to ``str.split`` and ``float``), every row with
+    ``n_columns`` finite numbers and strictly increasing time. Anything else (a short row, a
+    bad cell, NaN, a time step backwards, ``1_000``, non-ASCII digits...) returns None, and
+    the per-line reader raises the error that names the line, exactly as before.
+
+    Parameters
+    ----------
+    lines : list of str
+        The lines after the column labels (blank lines allowed).
+    n_columns : int
+        Number of column labels, time included (>= 2).
+
+    Returns
+    -------
+    ndarray, shape (n, n_columns), or None
+    """
+    joined = "".join(lines)
+    # printable ASCII and tabs only (str.isprintable is C speed; a regex is 10x slower)
+    if not (joined.isascii() and joined.replace("\t", " ").isprintable() and joined.strip()):
+        return None
+    try:
+        values = np.loadtxt(lines, dtype=np.float64, comments=None, ndmin=2)
+    except ValueError:
+        return None
+    if values.shape[1] != n_columns or not np.isfinite(values).all():
+        return None
+    if (values[1:, 0] <= values[:-1, 0]).any():
+        return None
+    return values
+
+
 def read_storage(path: str | os.PathLike[str]) -> StorageTable:
     """Read an OpenSim Storage file (``.mot`` or ``.sto``).
 
@@ -210,6 +245,19 @@ def read_storage(path: str | os.PathLike[str]) -> StorageTable:
             f"unique column labels on line {label_index + 1} of {path}",
             f"{', '.join(show(c) for c in duplicated)} more than once",
             "rename or remove the duplicated columns",
+        )
+
+    fast = _parse_plain_block(lines[label_index + 1 :], len(columns))
+    if fast is not None:
+        _check_count(header, "nRows", fast.shape[0], "data rows", path)
+        _check_count(header, "nColumns", len(columns), "columns (time included)", path)
+        return StorageTable(
+            name=name,
+            time_s=fast[:, 0],
+            data=fast[:, 1:],
+            labels=tuple(columns[1:]),
+            in_degrees=in_degrees,
+            header=header,
         )
 
     rows: list[list[str]] = []

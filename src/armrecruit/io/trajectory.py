@@ -76,14 +76,12 @@ class Trajectory:
                 f"found {time_s.shape} and {angles_rad.shape}; fix: pass time on axis 0 and "
                 "one column per name"
             )
-        if time_s.size == 0 or not (
-            np.all(np.isfinite(time_s)) and np.all(np.isfinite(angles_rad))
-        ):
+        if time_s.size == 0 or not (np.isfinite(time_s).all() and np.isfinite(angles_rad).all()):
             raise InputError(
                 "expected at least one frame of finite time and angles; found none or NaN/inf; "
                 "fix: fill or drop missing samples"
             )
-        if np.any(np.diff(time_s) <= 0.0):
+        if (time_s[1:] <= time_s[:-1]).any():  # np.diff(time_s) <= 0 for finite times
             raise InputError(
                 "expected strictly increasing time_s; found equal or decreasing steps; "
                 "fix: sort the frames and drop duplicates"

@@ -38,7 +38,12 @@ from armrecruit.kinematics.finite_difference import (
     second_derivative_central,
     second_derivative_of_gradient,
 )
-from armrecruit.kinematics.spline import natural_quintic_spline
+from armrecruit.kinematics.spline import (
+    SPLINE_DEGREE,
+    _checked_factor,
+    _derivative,
+    _evaluate,
+)
 
 __all__ = ["Kinematics", "compute_kinematics"]
 
@@ -92,7 +97,7 @@ class Kinematics:
                     f"name); found {array.shape} with time_s {time_s.shape}; fix: pass "
                     "matching arrays"
                 )
-            if not np.all(np.isfinite(array)):
+            if not np.isfinite(array).all():
                 raise InputError(
                     f"expected finite {key}; found NaN or inf; fix: check the trajectory"
                 )
@@ -178,14 +183,25 @@ def compute_kinematics(
     q_rad = record_q_rad[original]
 
     if derivatives == "spline":
-        angle_spline = natural_quintic_spline(record_time_s, record_q_rad)
-        speed = angle_spline.derivative(1)
-        qd_rad_s = speed(time_s)
+        # One factorization of the collocation matrix serves both splines (same grid); each
+        # step repeats the arithmetic of natural_quintic_spline and BSpline.derivative, so
+        # the values are those of natural_quintic_spline(...).derivative(j)(time_s).
+        record_time_s = np.asarray(record_time_s, dtype=np.float64)
+        record_q_rad = np.asarray(record_q_rad, dtype=np.float64)
+        factor = _checked_factor(record_time_s, record_q_rad)
+        speed = _derivative(factor.knots, factor.coefficients(record_q_rad), SPLINE_DEGREE)
         if accelerations_from == "angles":
-            qdd_rad_s2 = angle_spline.derivative(2)(time_s)
+            qd_rad_s = _evaluate(*speed, time_s)
+            qdd_rad_s2 = _evaluate(*_derivative(*speed), time_s)
         else:
-            speed_spline = natural_quintic_spline(record_time_s, speed(record_time_s))
-            qdd_rad_s2 = speed_spline.derivative(1)(time_s)
+            # the record's middle frames are the trajectory's own times, bit for bit
+            record_speed = _evaluate(*speed, record_time_s)
+            qd_rad_s = record_speed[original]
+            factor = _checked_factor(record_time_s, record_speed)
+            acceleration = _derivative(
+                factor.knots, factor.coefficients(record_speed), SPLINE_DEGREE
+            )
+            qdd_rad_s2 = _evaluate(*acceleration, time_s)
     else:
         qd_record = first_derivative(record_time_s, record_q_rad)
         qd_rad_s = qd_record[original]

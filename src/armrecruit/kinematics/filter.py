@@ -23,8 +23,15 @@ start-up transient proportional to the padded end values: 1.6e-4 rad at the last
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy import signal
+
+try:  # scipy's C kernel behind signal.sosfilt (same arithmetic, without its ~20 us of checks)
+    from scipy.signal._sosfilt import _sosfilt
+except ImportError:  # pragma: no cover - a scipy without the private kernel
+    _sosfilt = None
 
 from armrecruit.errors import InputError
 
@@ -75,10 +82,11 @@ def uniform_sample_rate_hz(time_s: np.ndarray) -> float:
             f"{time_s.shape}; fix: give a longer trajectory"
         )
     duration_s = float(time_s[-1] - time_s[0])
+    steps_s = np.diff(time_s)
     # the median step, so that one gap is reported as that gap, not as every other step
-    median_dt_s = float(np.median(np.diff(time_s)))
+    median_dt_s = _median(steps_s)
     tolerance_s = UNIFORM_TOLERANCE * max(float(np.max(np.abs(time_s))), duration_s)
-    deviation_s = np.abs(np.diff(time_s) - median_dt_s)
+    deviation_s = np.abs(steps_s - median_dt_s)
     bad = np.flatnonzero(deviation_s > tolerance_s)
     if bad.size:
         i = int(bad[0])
@@ -89,6 +97,21 @@ def uniform_sample_rate_hz(time_s: np.ndarray) -> float:
             "fix: resample the trajectory uniformly or run without --lowpass"
         )
     return (time_s.size - 1) / duration_s
+
+
+def _median(values: np.ndarray) -> float:
+    """``float(np.median(values))`` of a non-empty 1-D array, by one sort.
+
+    The same value as numpy's: the middle element, or the mean of the two middle ones
+    (their sum halved, as ``np.mean`` computes it); NaN if any value is NaN.
+    """
+    ordered = np.sort(values)
+    if np.isnan(ordered[-1]):  # np.sort puts NaN last; np.median returns NaN then
+        return float("nan")
+    half = ordered.size // 2
+    if ordered.size % 2:
+        return float(ordered[half])
+    return float((ordered[half - 1] + ordered[half]) / 2.0)
 
 
 def pad_odd_reflection(values: np.ndarray, n_pad: int) -> np.ndarray:
@@ -151,6 +174,58 @@ def _check_filter_input(values: np.ndarray, sample_rate_hz: float, cutoff_hz: fl
         )
 
 
+@lru_cache(maxsize=64)
+def _butterworth_sos(normalized_cutoff: float) -> tuple[np.ndarray, np.ndarray]:
+    """Read-only SOS coefficients and unit-step initial state of OpenSim's Butterworth.
+
+    Parameters
+    ----------
+    normalized_cutoff : float
+        ``cutoff_hz / (fs / 2)``, in (0, 1).
+
+    Returns
+    -------
+    sos : ndarray, shape (n_sections, 6)
+        ``scipy.signal.butter(BUTTERWORTH_ORDER, normalized_cutoff, output="sos")``.
+    zi : ndarray, shape (n_sections, 2)
+        ``scipy.signal.sosfilt_zi(sos)``: the steady state for a unit input.
+
+    Notes
+    -----
+    The design costs ~0.3 ms and depends on the cutoff ratio only; it is cached.
+    """
+    sos = signal.butter(BUTTERWORTH_ORDER, normalized_cutoff, output="sos")
+    zi = signal.sosfilt_zi(sos)
+    sos.setflags(write=False)
+    zi.setflags(write=False)
+    return sos, zi
+
+
+def _sosfilt_steady(sos: np.ndarray, zi: np.ndarray, columns: np.ndarray) -> None:
+    """Filter each row of ``columns`` (k, n) in place, starting in the steady state of its
+    first sample (``sosfilt(sos, x, zi=zi * x[0])``)."""
+    state = zi[np.newaxis] * columns[:, :1, np.newaxis]  # (k, n_sections, 2), C-contiguous
+    sos = sos.copy()  # the kernel wants writable buffers; the cached one is read-only
+    if _sosfilt is not None:
+        _sosfilt(sos, columns, state)
+    else:  # pragma: no cover - public API, same arithmetic
+        columns[:] = signal.sosfilt(sos, columns, axis=-1, zi=np.moveaxis(state, 0, 1))[0]
+
+
+def _sosfiltfilt_steady(sos: np.ndarray, zi: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """``scipy.signal.sosfiltfilt(sos, values, axis=0, padlen=0)`` for 1-D or 2-D ``values``.
+
+    The same two passes (forward from the steady state of the first sample, then backward
+    from the steady state of the last output) with the coefficients and initial state
+    precomputed.
+    """
+    columns = np.array(values.reshape(values.shape[0], -1).T, order="C")  # (k, n) copy
+    _sosfilt_steady(sos, zi, columns)
+    columns = np.ascontiguousarray(columns[:, ::-1])
+    _sosfilt_steady(sos, zi, columns)
+    return columns[:, ::-1].T.reshape(values.shape)
+
+
 def filter_padded_opensim(
     values: np.ndarray, *, sample_rate_hz: float, cutoff_hz: float
 ) -> np.ndarray:
@@ -182,10 +257,11 @@ def filter_padded_opensim(
     values = np.asarray(values, dtype=np.float64)
     _check_filter_input(values, sample_rate_hz, cutoff_hz)
     padded = pad_odd_reflection(values, values.shape[0] // 2)
-    sos = signal.butter(BUTTERWORTH_ORDER, cutoff_hz / (0.5 * sample_rate_hz), output="sos")
-    # padlen=0: the padding is OpenSim's, done above; each pass starts in the steady state
-    # of its first sample (like OpenSim, which copies its first three samples unfiltered)
-    return signal.sosfiltfilt(sos, padded, axis=0, padlen=0)
+    sos, zi = _butterworth_sos(cutoff_hz / (0.5 * sample_rate_hz))
+    # sosfiltfilt(sos, padded, axis=0, padlen=0): the padding is OpenSim's, done above; each
+    # pass starts in the steady state of its first sample (like OpenSim, which copies its
+    # first three samples unfiltered)
+    return _sosfiltfilt_steady(sos, zi, padded)
 
 
 def lowpass_opensim(values: np.ndarray, *, sample_rate_hz: float, cutoff_hz: float) -> np.ndarray:

@@ -7,14 +7,34 @@ so no smoothing). Its end conditions are the natural ones of Woltring's GCVSPL, 
 ``k=5`` and those four extra conditions builds the same spline (agreement with OpenSim 4.6
 on the tutorial motion: ~4e-13 rad/s and ~1e-10 rad/s^2, ``tests/kinematics``). scipy's
 default ("not-a-knot") end conditions differ by up to ~1.2 rad/s^2 near the ends.
+
+Speed: the collocation matrix depends on the sample times only, so it is factored once per
+time grid (:class:`_NaturalQuintic`, cached for grids up to ``_CACHE_MAX_FRAMES`` frames) and
+every spline on that grid costs one banded triangular solve. This repeats, step by step, the
+arithmetic of ``make_interp_spline`` (its ``gbsv`` is ``gbtrf`` followed by ``gbtrs``), so the
+coefficients are bit-for-bit the same; where scipy lacks the private helpers used to build
+the matrix, ``make_interp_spline`` itself is called.
 """
 
 from __future__ import annotations
 
+import math
+from collections import OrderedDict
+from threading import Lock
+
 import numpy as np
 from scipy.interpolate import BSpline, make_interp_spline
+from scipy.linalg import get_lapack_funcs
 
 from armrecruit.errors import InputError
+
+try:  # the matrix assembly of make_interp_spline (private scipy helpers, scipy >= 1.15)
+    from scipy.interpolate import _dierckx
+    from scipy.interpolate._bsplines import _handle_lhs_derivatives
+
+    _HAVE_COLOC = hasattr(_dierckx, "_coloc")
+except ImportError:  # pragma: no cover - other scipy versions take the public path
+    _HAVE_COLOC = False
 
 __all__ = [
     "MIN_SPLINE_FRAMES",
@@ -27,6 +47,153 @@ SPLINE_DEGREE = 5
 MIN_SPLINE_FRAMES = SPLINE_DEGREE + 1
 # (derivative order, value) at the left end, then the right end.
 NATURAL_QUINTIC_BC = ([(3, 0.0), (4, 0.0)], [(3, 0.0), (4, 0.0)])
+_BC_ORDERS = np.array([3, 4])
+# Factorizations of grids up to this many frames are kept (~130 bytes per frame each).
+_CACHE_MAX_FRAMES = 10_000
+_CACHE_SIZE = 8
+
+
+class _NaturalQuintic:
+    """The factored collocation system of the natural quintic spline on one time grid.
+
+    Parameters
+    ----------
+    time_s : ndarray, shape (n,)
+        Sample times that passed the checks of :func:`natural_quintic_spline`.
+    """
+
+    def __init__(self, time_s: np.ndarray) -> None:
+        k = SPLINE_DEGREE
+        self.time_s = time_s
+        self.knots = np.r_[(time_s[0],) * k, time_s, (time_s[-1],) * k]
+        self.knots.setflags(write=False)
+        self.n_coefficients = self.knots.size - k - 1
+        self.lu: np.ndarray | None = None
+        self.pivots: np.ndarray | None = None
+        if not _HAVE_COLOC:  # pragma: no cover
+            return
+        # make_interp_spline's left-hand side: collocation rows + the end-derivative rows
+        n_left = n_right = len(NATURAL_QUINTIC_BC[0])
+        ab = np.zeros((3 * k + 1, self.n_coefficients), dtype=np.float64, order="F")
+        _dierckx._coloc(time_s, self.knots, k, ab.T, n_left)
+        _handle_lhs_derivatives(self.knots, k, time_s[0], ab, k, k, _BC_ORDERS)
+        _handle_lhs_derivatives(
+            self.knots, k, time_s[-1], ab, k, k, _BC_ORDERS, offset=self.n_coefficients - n_right
+        )
+        gbtrf, self._gbtrs = get_lapack_funcs(("gbtrf", "gbtrs"), (ab,))
+        lu, pivots, info = gbtrf(ab, k, k, overwrite_ab=True)
+        if info != 0:  # pragma: no cover - distinct sample times give a regular matrix
+            return
+        self.lu, self.pivots = lu, pivots
+
+    def coefficients(self, values: np.ndarray) -> np.ndarray:
+        """B-spline coefficients (n + 4,) or (n + 4, k) of the spline through ``values``.
+
+        Bit-for-bit those of ``make_interp_spline(time_s, values, k=5,
+        bc_type=NATURAL_QUINTIC_BC, axis=0)`` (knots :attr:`knots`), C-contiguous.
+        """
+        if self.lu is None:  # pragma: no cover
+            spline = make_interp_spline(
+                self.time_s, values, k=SPLINE_DEGREE, bc_type=NATURAL_QUINTIC_BC, axis=0
+            )
+            return np.ascontiguousarray(spline.c)
+        n_left = len(NATURAL_QUINTIC_BC[0])
+        rhs = np.zeros((self.n_coefficients, math.prod(values.shape[1:])))
+        rhs[n_left : n_left + values.shape[0]] = values.reshape(values.shape[0], -1)
+        coefficients, info = self._gbtrs(
+            self.lu, SPLINE_DEGREE, SPLINE_DEGREE, rhs, self.pivots, overwrite_b=True
+        )
+        if info != 0:  # pragma: no cover
+            raise ValueError(f"illegal value in {-info}-th argument of internal gbtrs")
+        return np.ascontiguousarray(coefficients.reshape((self.n_coefficients, *values.shape[1:])))
+
+
+# LRU cache of factorizations by the bytes of the time grid (grids that passed the checks)
+_FACTORS: OrderedDict[bytes, _NaturalQuintic] = OrderedDict()
+_FACTORS_LOCK = Lock()
+
+
+def _checked_factor(time_s: np.ndarray, values: np.ndarray) -> _NaturalQuintic:
+    """The input checks of :func:`natural_quintic_spline`, then the grid's factorization.
+
+    A grid found in the cache passed the time checks before (they depend on its bytes
+    only), so only the values are checked then; the messages are the same either way.
+    """
+    if time_s.ndim != 1 or values.ndim not in (1, 2) or values.shape[0] != time_s.size:
+        raise InputError(
+            f"expected time_s (n,) and values (n,) or (n, k) with time on axis 0; found "
+            f"{time_s.shape} and {values.shape}; fix: pass matching arrays"
+        )
+    if time_s.size < MIN_SPLINE_FRAMES:
+        raise InputError(
+            f"expected at least {MIN_SPLINE_FRAMES} frames for a quintic spline; found "
+            f"{time_s.size}; fix: give a longer trajectory or use --derivatives "
+            "finite-difference"
+        )
+    cacheable = time_s.size <= _CACHE_MAX_FRAMES
+    key = time_s.tobytes() if cacheable else b""
+    with _FACTORS_LOCK:
+        factor = _FACTORS.get(key) if cacheable else None
+        if factor is not None:
+            _FACTORS.move_to_end(key)
+    finite_time = factor is not None or bool(np.isfinite(time_s).all())
+    if not (finite_time and np.isfinite(values).all()):
+        raise InputError(
+            "expected finite time and values for the spline; found NaN or inf; fix: fill "
+            "missing samples"
+        )
+    if factor is not None:
+        return factor
+    if (time_s[1:] <= time_s[:-1]).any():  # np.diff(time_s) <= 0 for finite times
+        raise InputError(
+            "expected strictly increasing time for the spline; found equal or decreasing "
+            "steps; fix: sort the frames and drop duplicates"
+        )
+    if not cacheable:
+        return _NaturalQuintic(time_s)
+    factor = _NaturalQuintic(np.array(time_s))  # a private copy: the cache outlives the caller
+    with _FACTORS_LOCK:
+        _FACTORS[key] = factor
+        while len(_FACTORS) > _CACHE_SIZE:
+            _FACTORS.popitem(last=False)
+    return factor
+
+
+def _derivative(
+    knots: np.ndarray, coefficients: np.ndarray, degree: int
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Knots, coefficients and degree of the first derivative of a spline.
+
+    The formula of ``BSpline.derivative`` (``splder``),
+    :math:`c'_i = k (c_{i+1} - c_i) / (t_{i+k+1} - t_{i+1})`, with the same operations
+    (so the same values), without its padding, copies and array-API dispatch.
+
+    Parameters
+    ----------
+    knots : ndarray, shape (n + degree + 1,)
+    coefficients : ndarray, shape (n,) or (n, k)
+        At least the first n rows are used (time on axis 0).
+    degree : int
+        >= 1; no interior knot repeated ``degree`` times or more.
+
+    Returns
+    -------
+    tuple
+        ``(knots[1:-1], c', degree - 1)``, ``c'`` of shape (n - 1,) or (n - 1, k),
+        C-contiguous.
+    """
+    n = knots.size - degree - 1
+    dt = knots[degree + 1 : degree + n] - knots[1:n]
+    dt = dt.reshape((-1,) + (1,) * (coefficients.ndim - 1))
+    derivative = (coefficients[1:n] - coefficients[: n - 1]) * degree / dt
+    return knots[1:-1], np.ascontiguousarray(derivative), degree - 1
+
+
+def _evaluate(
+    knots: np.ndarray, coefficients: np.ndarray, degree: int, at_s: np.ndarray
+) -> np.ndarray:
+    """``BSpline(knots, coefficients, degree)(at_s)`` (time on axis 0)."""
+    return BSpline.construct_fast(knots, coefficients, degree, axis=0)(at_s)
 
 
 def natural_quintic_spline(time_s: np.ndarray, values: np.ndarray) -> BSpline:
@@ -57,28 +224,8 @@ def natural_quintic_spline(time_s: np.ndarray, values: np.ndarray) -> BSpline:
     """
     time_s = np.asarray(time_s, dtype=np.float64)
     values = np.asarray(values, dtype=np.float64)
-    if time_s.ndim != 1 or values.ndim not in (1, 2) or values.shape[0] != time_s.size:
-        raise InputError(
-            f"expected time_s (n,) and values (n,) or (n, k) with time on axis 0; found "
-            f"{time_s.shape} and {values.shape}; fix: pass matching arrays"
-        )
-    if time_s.size < MIN_SPLINE_FRAMES:
-        raise InputError(
-            f"expected at least {MIN_SPLINE_FRAMES} frames for a quintic spline; found "
-            f"{time_s.size}; fix: give a longer trajectory or use --derivatives "
-            "finite-difference"
-        )
-    if not (np.all(np.isfinite(time_s)) and np.all(np.isfinite(values))):
-        raise InputError(
-            "expected finite time and values for the spline; found NaN or inf; fix: fill "
-            "missing samples"
-        )
-    if np.any(np.diff(time_s) <= 0.0):
-        raise InputError(
-            "expected strictly increasing time for the spline; found equal or decreasing "
-            "steps; fix: sort the frames and drop duplicates"
-        )
-    return make_interp_spline(time_s, values, k=SPLINE_DEGREE, bc_type=NATURAL_QUINTIC_BC, axis=0)
+    factor = _checked_factor(time_s, values)
+    return BSpline.construct_fast(factor.knots, factor.coefficients(values), SPLINE_DEGREE, axis=0)
 
 
 def spline_derivatives(

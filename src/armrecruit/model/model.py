@@ -26,6 +26,7 @@ import math
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cache
 from importlib import resources
 from pathlib import Path
 from types import MappingProxyType
@@ -156,6 +157,7 @@ def load_model(name_or_path: str | Path) -> ArmModel:
     Returns
     -------
     ArmModel
+        A preset is read once per process: every call returns the same (immutable) object.
 
     Raises
     ------
@@ -180,8 +182,7 @@ def load_model(name_or_path: str | Path) -> ArmModel:
                 f"expected a model preset ({', '.join(PRESETS)}) or a .toml path, found "
                 f"{text!r}; fix: use one of the presets or give the path of a model file"
             )
-        resource = resources.files("armrecruit.model").joinpath("presets", f"{text}.toml")
-        return _parse(resource.read_text(encoding="utf-8"), f"preset {text} ({text}.toml)")
+        return _preset(text)
     path = Path(name_or_path)
     if not path.is_file():
         raise InputError(
@@ -189,6 +190,13 @@ def load_model(name_or_path: str | Path) -> ArmModel:
             f"or use a preset ({', '.join(PRESETS)})"
         )
     return _parse(path.read_text(encoding="utf-8"), str(path))
+
+
+@cache
+def _preset(name: str) -> ArmModel:
+    """The preset ``name`` (one of ``PRESETS``), parsed on the first request only."""
+    resource = resources.files("armrecruit.model").joinpath("presets", f"{name}.toml")
+    return _parse(resource.read_text(encoding="utf-8"), f"preset {name} ({name}.toml)")
 
 
 def model_from_mapping(data: Mapping[str, Any], *, origin: str = "<mapping>") -> ArmModel:
@@ -232,17 +240,23 @@ class _Validator:
     def fail(self, key: str, expected: str, found: object, fix: str) -> ModelError:
         return ModelError(f"{self.origin}: {key}: expected {expected}, found {found!r}; fix: {fix}")
 
-    def keys(self, table: object, key: str, required: Sequence[str],
-             optional: Sequence[str] = ()) -> Mapping[str, Any]:
+    def keys(
+        self, table: object, key: str, required: Sequence[str], optional: Sequence[str] = ()
+    ) -> Mapping[str, Any]:
         if not isinstance(table, Mapping):
-            raise self.fail(key or "<document>", "a table", type(table).__name__,
-                            "write it as a TOML table")
+            raise self.fail(
+                key or "<document>", "a table", type(table).__name__, "write it as a TOML table"
+            )
         allowed = (*required, *optional)
         for name in table:
             if name not in allowed:
                 path = f"{key}.{name}" if key else name
-                raise self.fail(path, f"one of the keys {', '.join(allowed)}", name,
-                                "remove or rename the key (units belong in key names)")
+                raise self.fail(
+                    path,
+                    f"one of the keys {', '.join(allowed)}",
+                    name,
+                    "remove or rename the key (units belong in key names)",
+                )
         for name in required:
             if name not in table:
                 path = f"{key}.{name}" if key else name
@@ -269,8 +283,12 @@ class _Validator:
 
     def vector(self, value: object, key: str, length: int) -> np.ndarray:
         if not isinstance(value, list) or len(value) != length:
-            raise self.fail(key, f"an array of {length} numbers", value,
-                            f"write [{', '.join(['0.0'] * length)}]-style values")
+            raise self.fail(
+                key,
+                f"an array of {length} numbers",
+                value,
+                f"write [{', '.join(['0.0'] * length)}]-style values",
+            )
         return np.array([self.number(v, f"{key}[{i}]") for i, v in enumerate(value)])
 
     def segment(self, table: object, key: str) -> Segment:
@@ -278,24 +296,32 @@ class _Validator:
         name = self.string(table["name"], f"{key}.name")
         mass_kg = self.number(table["mass_kg"], f"{key}.mass_kg")
         if mass_kg <= 0.0:
-            raise self.fail(f"{key}.mass_kg", "a positive mass in kg", mass_kg,
-                            "give the segment's mass (> 0)")
+            raise self.fail(
+                f"{key}.mass_kg", "a positive mass in kg", mass_kg, "give the segment's mass (> 0)"
+            )
         com_m = self.vector(table["com_m"], f"{key}.com_m", 3)
         xx, yy, zz, xy, xz, yz = self.vector(table["inertia_kg_m2"], f"{key}.inertia_kg_m2", 6)
         inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
         principal = np.linalg.eigvalsh(inertia)
         scale = max(float(np.max(np.abs(principal))), 1e-300)
         if principal[0] <= _INERTIA_RTOL * scale:
-            raise self.fail(f"{key}.inertia_kg_m2", "a positive-definite inertia tensor "
-                            "[xx, yy, zz, xy, xz, yz] about the COM", table["inertia_kg_m2"],
-                            "check signs and magnitudes (principal moments must be > 0)")
+            raise self.fail(
+                f"{key}.inertia_kg_m2",
+                "a positive-definite inertia tensor [xx, yy, zz, xy, xz, yz] about the COM",
+                table["inertia_kg_m2"],
+                "check signs and magnitudes (principal moments must be > 0)",
+            )
         # a rigid body's principal moments obey I_a <= I_b + I_c (equality: a flat body)
         if principal[2] > principal[0] + principal[1] + _INERTIA_RTOL * scale:
-            raise self.fail(f"{key}.inertia_kg_m2", "principal moments obeying the triangle "
-                            "inequality I3 <= I1 + I2", [float(p) for p in principal],
-                            "no rigid body has these moments; check the values")
-        return Segment(name=name, mass_kg=mass_kg, com_m=_frozen(com_m),
-                       inertia_kg_m2=_frozen(inertia))
+            raise self.fail(
+                f"{key}.inertia_kg_m2",
+                "principal moments obeying the triangle inequality I3 <= I1 + I2",
+                [float(p) for p in principal],
+                "no rigid body has these moments; check the values",
+            )
+        return Segment(
+            name=name, mass_kg=mass_kg, com_m=_frozen(com_m), inertia_kg_m2=_frozen(inertia)
+        )
 
     def joint(self, table: object, key: str) -> Joint:
         table = self.keys(table, key, _JOINT_KEYS)
@@ -304,27 +330,46 @@ class _Validator:
         axis = self.vector(table["axis"], f"{key}.axis", 3)
         norm = float(np.linalg.norm(axis))
         if norm < 1e-12:
-            raise self.fail(f"{key}.axis", "a non-zero rotation axis", table["axis"],
-                            "give the axis direction, e.g. [0, 0, 1]")
+            raise self.fail(
+                f"{key}.axis",
+                "a non-zero rotation axis",
+                table["axis"],
+                "give the axis direction, e.g. [0, 0, 1]",
+            )
         low, high = self.vector(table["range_deg"], f"{key}.range_deg", 2)
         if low >= high:
-            raise self.fail(f"{key}.range_deg", "[low, high] in degrees with low < high",
-                            table["range_deg"], "swap or correct the limits")
-        return Joint(coordinate=coordinate, parent_offset_m=_frozen(offset),
-                     axis=_frozen(axis / norm),
-                     range_rad=(math.radians(low), math.radians(high)))
+            raise self.fail(
+                f"{key}.range_deg",
+                "[low, high] in degrees with low < high",
+                table["range_deg"],
+                "swap or correct the limits",
+            )
+        return Joint(
+            coordinate=coordinate,
+            parent_offset_m=_frozen(offset),
+            axis=_frozen(axis / norm),
+            range_rad=(math.radians(low), math.radians(high)),
+        )
 
     def pair(self, value: object, key: str, what: str) -> list[Any]:
         if not isinstance(value, list) or len(value) != 2:
             count = len(value) if isinstance(value, list) else type(value).__name__
-            raise self.fail(key, f"exactly two [[{key}]] tables ({what})", count,
-                            f"give two [[{key}]] tables in that order")
+            raise self.fail(
+                key,
+                f"exactly two [[{key}]] tables ({what})",
+                count,
+                f"give two [[{key}]] tables in that order",
+            )
         return value
 
     def muscles(self, value: object) -> tuple[Mapping[str, Any], ...]:
         if not isinstance(value, list):
-            raise self.fail("muscles", "an array of [[muscles]] tables", type(value).__name__,
-                            "write each muscle as a [[muscles]] table")
+            raise self.fail(
+                "muscles",
+                "an array of [[muscles]] tables",
+                type(value).__name__,
+                "write each muscle as a [[muscles]] table",
+            )
         out = []
         seen: set[str] = set()
         for i, table in enumerate(value):
@@ -332,8 +377,9 @@ class _Validator:
             if not isinstance(table, Mapping):
                 raise self.fail(key, "a table", type(table).__name__, "write a [[muscles]] table")
             if "name" not in table:
-                raise self.fail(f"{key}.name", "a value", "nothing (missing key)",
-                                'add name = "..."')
+                raise self.fail(
+                    f"{key}.name", "a value", "nothing (missing key)", 'add name = "..."'
+                )
             name = self.string(table["name"], f"{key}.name")
             if name in seen:
                 raise self.fail(f"{key}.name", "a unique muscle name", name, "rename one")
@@ -348,19 +394,31 @@ class _Validator:
         segs = self.pair(data["segments"], "segments", "upper arm, then forearm + hand")
         segments = (self.segment(segs[0], "segments[0]"), self.segment(segs[1], "segments[1]"))
         if segments[0].name == segments[1].name:
-            raise self.fail("segments[1].name", "a name different from segments[0].name",
-                            segments[1].name, "rename one segment")
+            raise self.fail(
+                "segments[1].name",
+                "a name different from segments[0].name",
+                segments[1].name,
+                "rename one segment",
+            )
         jnts = self.pair(data["joints"], "joints", "shoulder, then elbow")
         joints = (self.joint(jnts[0], "joints[0]"), self.joint(jnts[1], "joints[1]"))
         if joints[0].coordinate == joints[1].coordinate:
-            raise self.fail("joints[1].coordinate", "a name different from joints[0]",
-                            joints[1].coordinate, "rename one coordinate")
+            raise self.fail(
+                "joints[1].coordinate",
+                "a name different from joints[0]",
+                joints[1].coordinate,
+                "rename one coordinate",
+            )
         hand = self.keys(data["hand"], "hand", _HAND_KEYS)
         hand_point = self.vector(hand["point_m"], "hand.point_m", 3)
         geometry = data.get("geometry")
         if geometry is not None and not isinstance(geometry, Mapping):
-            raise self.fail("geometry", "a [geometry] table", type(geometry).__name__,
-                            "write it as a [geometry] table")
+            raise self.fail(
+                "geometry",
+                "a [geometry] table",
+                type(geometry).__name__,
+                "write it as a [geometry] table",
+            )
         return ArmModel(
             name=name,
             segments=segments,

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Literal
@@ -162,12 +162,14 @@ class Arm26SurrogateGeometry:
             _keys=keys,
         )
 
+    @cached_property
+    def _range_with_slack(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.q_min_rad - _RANGE_SLACK_RAD, self.q_max_rad + _RANGE_SLACK_RAD
+
     def _clip(self, q: np.ndarray) -> np.ndarray:
-        outside = np.any(
-            (q < self.q_min_rad - _RANGE_SLACK_RAD) | (q > self.q_max_rad + _RANGE_SLACK_RAD),
-            axis=1,
-        )
-        if np.any(outside):
+        low, high = self._range_with_slack
+        outside = np.any((q < low) | (q > high), axis=1)
+        if outside.any():
             frames = np.flatnonzero(outside)
             named = ", ".join(str(i) for i in frames[:_N_FRAMES_NAMED])
             more = ", ..." if frames.size > _N_FRAMES_NAMED else ""
@@ -180,7 +182,8 @@ class Arm26SurrogateGeometry:
                 RangeWarning,
                 stacklevel=3,
             )
-        return np.clip(q, self.q_min_rad, self.q_max_rad)
+        # np.clip(q, q_min, q_max), at half its overhead
+        return np.minimum(np.maximum(q, self.q_min_rad), self.q_max_rad)
 
     def evaluate(self, q_rad: np.ndarray, qd_rad_s: np.ndarray) -> GeometryState:
         """Lengths, lengthening speeds and moment arms at each frame.
@@ -234,7 +237,28 @@ class Arm26SurrogateGeometry:
         d2 = self._sum_columns(u * self._dv(q[:, 1]), 3 * m)[:, :m]
         return np.stack([d1, d2], axis=1)
 
+    @cached_property
+    def _summation(self) -> np.ndarray | None:
+        """0/1 matrix (columns, 3 m) summing the columns of each output key, or None.
+
+        ``products @ S`` adds at most two nonzero terms per output (checked): every other
+        term is an exact zero, so the result equals ``np.add.reduceat`` bit for bit, and
+        a small matrix product costs a fraction of ``reduceat`` along axis 1.
+        """
+        n_columns = self._u.c.shape[2]
+        stops = np.append(self._starts[1:], n_columns)
+        if np.any(stops - self._starts > 2):
+            return None
+        summation = np.zeros((n_columns, 3 * len(self.muscle_names)))
+        for start, stop, key in zip(self._starts, stops, self._keys, strict=True):
+            summation[start:stop, key] = 1.0
+        summation.setflags(write=False)
+        return summation
+
     def _sum_columns(self, products: np.ndarray, n_outputs: int) -> np.ndarray:
+        summation = self._summation
+        if summation is not None and n_outputs == summation.shape[1]:
+            return products @ summation
         out = np.zeros((products.shape[0], n_outputs))
         out[:, self._keys] = np.add.reduceat(products, self._starts, axis=1)
         return out

@@ -15,6 +15,11 @@ function of a normalized fiber quantity, plus the inverse of the force-velocity 
 :class:`ThelenCurves` groups the curves with their shape constants in one frozen object
 (the pattern of ``sympy.physics.biomechanics``' characteristic-curve collection).
 
+The curves are elementwise: a shape constant may also be an array that broadcasts against
+the input, each element then getting exactly the value of the scalar call with its own
+constants. :mod:`armrecruit.muscles.force` evaluates all muscles at once this way, with
+(m,) per-muscle constants against (n, m) frames x muscles.
+
 Normalizations: :math:`\\tilde l = l_m / l_{opt}`; :math:`\\tilde v = v_m / (v_{max} l_{opt})`
 with :math:`v_{max}` in optimal fiber lengths per second (10 in arm26); :math:`\\tilde v < 0`
 is shortening.
@@ -211,9 +216,10 @@ def force_velocity(
     # slope d(v)/d(fV) of the eccentric branch at the threshold
     slope_threshold = (flen - 1.0) ** 2 / ((2.0 + 2.0 / af) * (flen - fv_threshold) ** 2)
 
-    shortening = np.clip(velocity, -1.0, 0.0)
+    # np.clip(v, low, high) is np.minimum(np.maximum(v, low), high), at half the overhead
+    shortening = np.minimum(np.maximum(velocity, -1.0), 0.0)
     fv_concentric = af * (1.0 + shortening) / (af - shortening)
-    lengthening = np.clip(velocity, 0.0, velocity_threshold)
+    lengthening = np.minimum(np.maximum(velocity, 0.0), velocity_threshold)
     c = (2.0 + 2.0 / af) * lengthening
     fv_eccentric = (flen - 1.0 + c * flen) / (flen - 1.0 + c)
     fv_extrapolated = fv_threshold + (velocity - velocity_threshold) / slope_threshold

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armrecruit.errors import InputError
+from armrecruit.muscles.curves import active_force_length, force_velocity, passive_force_length
 from armrecruit.muscles.geometry import GeometryState
 from armrecruit.muscles.parameters import ThelenParameters
 
@@ -121,7 +122,66 @@ def minimum_fiber_length_m(parameters: ThelenParameters) -> float:
 
 
 def _column(parameters: Sequence[ThelenParameters], name: str) -> np.ndarray:
-    return np.array([getattr(p, name) for p in parameters], dtype=float)
+    column = np.array([getattr(p, name) for p in parameters], dtype=float)
+    column.setflags(write=False)
+    return column
+
+
+def _constant(parameters: Sequence[ThelenParameters], name: str) -> float | np.ndarray:
+    """A curve constant: one float when every muscle has the same value, else (m,)."""
+    column = _column(parameters, name)
+    return float(column[0]) if column.size and np.all(column == column[0]) else column
+
+
+@dataclass(frozen=True)
+class _MuscleColumns:
+    """The constants of m muscles as read-only (m,) arrays, for one pass over all columns.
+
+    Build it with :meth:`from_parameters`; every attribute but ``names`` is an (m,) array
+    in the muscles' order (the :class:`ThelenParameters` field of the same name, or the
+    derived quantity named). The curve constants (``kshape_active`` and after) are one
+    float when all muscles share the value (the presets do): broadcasting a scalar is
+    cheaper and gives each column the same values.
+    """
+
+    names: tuple[str, ...]
+    max_force_n: np.ndarray
+    optimal_length_m: np.ndarray
+    slack_length_m: np.ndarray
+    height_m: np.ndarray  # l_opt sin(alpha_0)
+    min_length_m: np.ndarray  # minimum_fiber_length_m of each muscle
+    vmax_m_s: np.ndarray  # v_max l_opt
+    kshape_active: float | np.ndarray
+    kshape_passive: float | np.ndarray
+    fmax_muscle_strain: float | np.ndarray
+    af: float | np.ndarray
+    flen: float | np.ndarray
+    fv_linear_extrap_threshold: float | np.ndarray
+
+    @classmethod
+    def from_parameters(cls, parameters: Sequence[ThelenParameters]) -> _MuscleColumns:
+        """Stack the constants of ``parameters`` (one :class:`ThelenParameters` per muscle)."""
+        optimal_length_m = _column(parameters, "optimal_fiber_length_m")
+        height_m = optimal_length_m * np.sin(_column(parameters, "pennation_at_optimal_rad"))
+        min_length_m = np.array([minimum_fiber_length_m(p) for p in parameters])
+        vmax_m_s = _column(parameters, "max_contraction_velocity_lopt_s") * optimal_length_m
+        for derived in (height_m, min_length_m, vmax_m_s):
+            derived.setflags(write=False)
+        return cls(
+            names=tuple(p.name for p in parameters),
+            max_force_n=_column(parameters, "max_isometric_force_n"),
+            optimal_length_m=optimal_length_m,
+            slack_length_m=_column(parameters, "tendon_slack_length_m"),
+            height_m=height_m,
+            min_length_m=min_length_m,
+            vmax_m_s=vmax_m_s,
+            kshape_active=_constant(parameters, "kshape_active"),
+            kshape_passive=_constant(parameters, "kshape_passive"),
+            fmax_muscle_strain=_constant(parameters, "fmax_muscle_strain"),
+            af=_constant(parameters, "af"),
+            flen=_constant(parameters, "flen"),
+            fv_linear_extrap_threshold=_constant(parameters, "fv_linear_extrap_threshold"),
+        )
 
 
 def muscle_capacity(
@@ -164,14 +224,52 @@ def muscle_capacity(
             f"expected parameters for muscles {state.muscle_names}, found {names}; "
             "fix: give the parameters in the geometry's muscle order"
         )
-    max_force_n = _column(parameters, "max_isometric_force_n")
-    optimal_length_m = _column(parameters, "optimal_fiber_length_m")
-    slack_length_m = _column(parameters, "tendon_slack_length_m")
-    height_m = optimal_length_m * np.sin(_column(parameters, "pennation_at_optimal_rad"))
-    min_length_m = np.array([minimum_fiber_length_m(p) for p in parameters])
-    vmax_m_s = _column(parameters, "max_contraction_velocity_lopt_s") * optimal_length_m
+    return _columns_capacity(
+        _MuscleColumns.from_parameters(parameters), state, passive=passive, ideal=ideal
+    )
 
-    along_tendon_m = np.maximum(state.length_m - slack_length_m, 0.0)
+
+def _columns_capacity(
+    columns: _MuscleColumns,
+    state: GeometryState,
+    *,
+    passive: bool = True,
+    ideal: bool = False,
+) -> ForceCapacity:
+    """:func:`muscle_capacity` with the muscle constants already stacked.
+
+    Every muscle is evaluated in the same array operations on (n, m) arrays, the curve
+    constants broadcast as (m,) rows (the curves of :mod:`armrecruit.muscles.curves` are
+    elementwise, so each column gets exactly the values of its own muscle's curves).
+
+    Parameters
+    ----------
+    columns : _MuscleColumns
+        The muscles' constants, in the order (and with the names) of ``state.muscle_names``.
+    state : GeometryState
+    passive, ideal : bool, keyword-only
+        As in :func:`muscle_capacity`.
+
+    Returns
+    -------
+    ForceCapacity
+
+    Raises
+    ------
+    InputError
+        If the muscle names differ from the geometry's.
+    """
+    names = columns.names
+    if names != state.muscle_names:
+        raise InputError(
+            f"expected parameters for muscles {state.muscle_names}, found {names}; "
+            "fix: give the parameters in the geometry's muscle order"
+        )
+    max_force_n = columns.max_force_n
+    height_m = columns.height_m
+    min_length_m = columns.min_length_m
+
+    along_tendon_m = np.maximum(state.length_m - columns.slack_length_m, 0.0)
     unclamped_m = np.hypot(along_tendon_m, height_m)
     at_floor = unclamped_m <= min_length_m
     fiber_length_m = np.maximum(unclamped_m, min_length_m)
@@ -179,27 +277,30 @@ def muscle_capacity(
     cos_pennation = np.cos(pennation_rad)
     fiber_velocity_m_s = np.where(at_floor, 0.0, state.lengthening_speed_m_s * cos_pennation)
 
-    normalized_length = fiber_length_m / optimal_length_m
-    normalized_velocity = fiber_velocity_m_s / vmax_m_s
-    # Curve constants may differ per muscle: evaluate column by column (m is small; frames
-    # stay vectorized).
-    f_l = np.empty_like(fiber_length_m)
-    f_v = np.empty_like(fiber_length_m)
-    f_p = np.empty_like(fiber_length_m)
-    for i, p in enumerate(parameters):
-        curves = p.curves
-        f_l[:, i] = curves.active_force_length(normalized_length[:, i])
-        f_v[:, i] = curves.force_velocity(normalized_velocity[:, i])
-        f_p[:, i] = curves.passive_force_length(normalized_length[:, i])
-
     if ideal:
         active_force_n = np.broadcast_to(max_force_n, fiber_length_m.shape).copy()
         passive_force_n = np.zeros_like(fiber_length_m)
     else:
-        active_force_n = np.where(at_floor, 0.0, max_force_n * f_l * f_v * cos_pennation)
-        passive_force_n = (
-            max_force_n * f_p * cos_pennation if passive else np.zeros_like(fiber_length_m)
+        normalized_length = fiber_length_m / columns.optimal_length_m
+        normalized_velocity = fiber_velocity_m_s / columns.vmax_m_s
+        # all muscles at once: the curve constants are (m,) rows broadcast over the frames
+        f_l = active_force_length(normalized_length, kshape_active=columns.kshape_active)
+        f_v = force_velocity(
+            normalized_velocity,
+            af=columns.af,
+            flen=columns.flen,
+            fv_linear_extrap_threshold=columns.fv_linear_extrap_threshold,
         )
+        active_force_n = np.where(at_floor, 0.0, max_force_n * f_l * f_v * cos_pennation)
+        if passive:
+            f_p = passive_force_length(
+                normalized_length,
+                kshape_passive=columns.kshape_passive,
+                fmax_muscle_strain=columns.fmax_muscle_strain,
+            )
+            passive_force_n = max_force_n * f_p * cos_pennation
+        else:
+            passive_force_n = np.zeros_like(fiber_length_m)
     return ForceCapacity(
         active_force_n=active_force_n,
         passive_force_n=passive_force_n,

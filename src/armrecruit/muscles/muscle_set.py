@@ -4,12 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Protocol
 
 import numpy as np
 
-from armrecruit.errors import ModelError
-from armrecruit.muscles.force import ForceCapacity, muscle_capacity
+from armrecruit.errors import InputError, ModelError
+from armrecruit.model._identity_cache import IdentityCache
+from armrecruit.muscles.force import ForceCapacity, _columns_capacity, _MuscleColumns
 from armrecruit.muscles.geometry import GeometryState, MuscleGeometry, geometry_from_spec
 from armrecruit.muscles.parameters import ThelenParameters, parameters_from_table
 
@@ -84,7 +86,19 @@ class MuscleSet:
         tuple of (GeometryState, ForceCapacity)
         """
         state = self.geometry.evaluate(q_rad, qd_rad_s)
-        return state, muscle_capacity(self.parameters, state, passive=passive, ideal=ideal)
+        columns = self._columns
+        if columns.names != state.muscle_names:  # the message of muscle_capacity
+            raise InputError(
+                f"expected parameters for muscles {state.muscle_names}, found "
+                f"{columns.names}; fix: give the parameters in the geometry's muscle order"
+            )
+        # = muscle_capacity(self.parameters, state, ...), the constants stacked once per set
+        return state, _columns_capacity(columns, state, passive=passive, ideal=ideal)
+
+    @cached_property
+    def _columns(self) -> _MuscleColumns:
+        """The parameters as (m,) arrays (computed on first use; the set is immutable)."""
+        return _MuscleColumns.from_parameters(self.parameters)
 
 
 def muscle_set_from_tables(
@@ -118,6 +132,11 @@ def muscle_set_from_tables(
     return MuscleSet(parameters=parameters, geometry=geometry)
 
 
+# One MuscleSet per model object: an ArmModel is immutable, and building the set (parsing
+# and validating the tables) costs more than evaluating it on a short motion.
+_MUSCLE_SETS: IdentityCache[MuscleSet] = IdentityCache()
+
+
 def muscle_set_from_model(model: _HasMuscleTables) -> MuscleSet:
     """Build a model's :class:`MuscleSet` from its ``muscle_table`` and ``geometry_table``.
 
@@ -129,6 +148,9 @@ def muscle_set_from_model(model: _HasMuscleTables) -> MuscleSet:
     Returns
     -------
     MuscleSet
+        Built once per model object (models are immutable): later calls with the same
+        object return the same set. Objects that cannot be weakly referenced (e.g. a
+        ``SimpleNamespace``) get a new set each call.
 
     Raises
     ------
@@ -140,4 +162,6 @@ def muscle_set_from_model(model: _HasMuscleTables) -> MuscleSet:
             f"expected [[muscles]] tables in model {getattr(model, 'name', '?')!r}, found "
             "none; fix: use a preset with muscles ('paper' or 'arm26') or add them"
         )
-    return muscle_set_from_tables(model.muscle_table, model.geometry_table)
+    return _MUSCLE_SETS.get(
+        model, None, lambda: muscle_set_from_tables(model.muscle_table, model.geometry_table)
+    )
