@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -32,7 +32,11 @@ from armrecruit.model.model import ArmModel, load_model
 from armrecruit.muscles.force import ForceCapacity
 from armrecruit.muscles.geometry import GeometryState
 from armrecruit.muscles.muscle_set import MuscleSet, muscle_set_from_model
-from armrecruit.optimization.static import StaticOptimizationResult, solve_static_optimization
+from armrecruit.optimization.static import (
+    StaticOptimizationResult,
+    select_frames,
+    solve_static_optimization,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -321,16 +325,6 @@ class AnalysisResult:
         return cases_to_dataframe(self.cases)
 
 
-def _select_frames(result: StaticOptimizationResult, rows: slice) -> StaticOptimizationResult:
-    """The frames ``rows`` of a stacked result (array fields are sliced on the time axis)."""
-    changes = {
-        f.name: getattr(result, f.name)[rows]
-        for f in fields(result)
-        if isinstance(getattr(result, f.name), np.ndarray)
-    }
-    return replace(result, **changes)
-
-
 def _solve_cases(
     muscles: MuscleSet,
     kinematics: Kinematics,
@@ -345,11 +339,17 @@ def _solve_cases(
         ideal=settings.ideal_muscles,
     )
     n_cases, n_frames = len(moments), kinematics.time_s.size
+
+    def stack(values: np.ndarray) -> np.ndarray:  # one copy per case, frames on axis 0
+        return values if n_cases == 1 else np.concatenate([values] * n_cases, axis=0)
+
     stacked = solve_static_optimization(
-        np.tile(geometry.moment_arm_m, (n_cases, 1, 1)),
-        np.tile(capacity.active_force_n, (n_cases, 1)),
-        np.tile(capacity.passive_force_n, (n_cases, 1)),
-        np.concatenate([m.moment_n_m for m in moments], axis=0),
+        stack(geometry.moment_arm_m),
+        stack(capacity.active_force_n),
+        stack(capacity.passive_force_n),
+        moments[0].moment_n_m
+        if n_cases == 1
+        else np.concatenate([m.moment_n_m for m in moments], axis=0),
         exponent=settings.exponent,
         min_activation=settings.min_activation,
         reserves_n_m=settings.reserves_n_m,
@@ -366,7 +366,7 @@ def _solve_cases(
                 moments=joint_moments,
                 geometry=geometry,
                 capacity=capacity,
-                optimization=_select_frames(stacked, rows),
+                optimization=stacked if n_cases == 1 else select_frames(stacked, rows),
             )
         )
     return tuple(cases)

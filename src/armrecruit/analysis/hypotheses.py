@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -222,16 +222,6 @@ class ShoulderSumCase:
         return float(self.case.time_s[bad[0]]) if bad.size else None
 
 
-def _frames(result: StaticOptimizationResult, rows: slice) -> StaticOptimizationResult:
-    """The frames ``rows`` of a stacked result (every array field sliced on axis 0)."""
-    changes = {
-        f.name: getattr(result, f.name)[rows]
-        for f in fields(result)
-        if isinstance(getattr(result, f.name), np.ndarray)
-    }
-    return replace(result, **changes)
-
-
 def solve_shoulder_sum(
     cases: Sequence[CaseResult],
     *,
@@ -267,7 +257,7 @@ def solve_shoulder_sum(
     InputError
         When the cases disagree on muscles or coordinates, or lack the coordinates.
     """
-    from armrecruit.optimization.static import solve_static_optimization
+    from armrecruit.optimization.static import select_frames, solve_static_optimization
 
     if not cases:
         return ()
@@ -303,7 +293,7 @@ def solve_shoulder_sum(
     results = []
     for case, target, stop in zip(cases, targets, stops, strict=True):
         rows = slice(int(stop) - target.shape[0], int(stop))
-        optimization = _frames(stacked, rows)
+        optimization = select_frames(stacked, rows)
         results.append(
             ShoulderSumCase(
                 load_kg=float(case.load_kg),

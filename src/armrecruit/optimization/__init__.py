@@ -23,6 +23,7 @@ if TYPE_CHECKING:  # pragma: no cover
     )
     from armrecruit.optimization.static import (
         StaticOptimizationResult,
+        select_frames,
         solve_static_optimization,
     )
 
@@ -38,6 +39,7 @@ _LAZY: dict[str, str] = {
     "kkt_residuals": "armrecruit.optimization.solver",
     "solve_activations": "armrecruit.optimization.solver",
     "StaticOptimizationResult": "armrecruit.optimization.static",
+    "select_frames": "armrecruit.optimization.static",
     "solve_static_optimization": "armrecruit.optimization.static",
 }
 
@@ -51,6 +53,7 @@ __all__ = [
     "KKTResiduals",
     "StaticOptimizationResult",
     "kkt_residuals",
+    "select_frames",
     "solve_activations",
     "solve_static_optimization",
 ]

@@ -15,14 +15,14 @@ least cost) and are flagged infeasible with their moment deficit.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
 from armrecruit.errors import InputError
 from armrecruit.optimization.solver import _check_options, _solve
 
-__all__ = ["StaticOptimizationResult", "solve_static_optimization"]
+__all__ = ["StaticOptimizationResult", "select_frames", "solve_static_optimization"]
 
 # a >= a_max - _UPPER_ATOL counts as at the upper bound (activations are O(1); 1e-9 is far
 # above the solver's rounding and far below any physiological difference).
@@ -182,3 +182,16 @@ def solve_static_optimization(
         coordinate_names=coordinate_names,
         converged=sol.converged,
     )
+
+
+def select_frames(result: StaticOptimizationResult, rows: slice) -> StaticOptimizationResult:
+    """The frames ``rows`` of ``result``: every array field is sliced on the time axis.
+
+    Used to split a solve of stacked load cases back into one result per case.
+    """
+    changes = {
+        f.name: getattr(result, f.name)[rows]
+        for f in fields(result)
+        if isinstance(getattr(result, f.name), np.ndarray)
+    }
+    return replace(result, **changes)
