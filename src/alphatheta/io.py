@@ -42,14 +42,29 @@ import numpy as np
 from alphatheta.errors import input_error
 from alphatheta.recording import Recording, select_channels
 
-__all__ = ["SubjectPair", "read_csv", "read_edf", "read_npy", "read_npz", "read_pairs",
-           "read_recording"]
+__all__ = [
+    "SubjectPair",
+    "read_csv",
+    "read_edf",
+    "read_npy",
+    "read_npz",
+    "read_pairs",
+    "read_recording",
+]
 
 Layout = Literal["auto", "channels_first", "samples_first"]
 
 # Factors from an EDF physical dimension to microvolts.
-_TO_UV = {"uv": 1.0, "µv": 1.0, "μv": 1.0, "microvolt": 1.0, "microvolts": 1.0,
-          "mv": 1e3, "v": 1e6, "nv": 1e-3}
+_TO_UV = {
+    "uv": 1.0,
+    "µv": 1.0,
+    "μv": 1.0,
+    "microvolt": 1.0,
+    "microvolts": 1.0,
+    "mv": 1e3,
+    "v": 1e6,
+    "nv": 1e-3,
+}
 # A `time` column is accepted if every step is within this fraction of the median step.
 _TIME_STEP_RTOL = 1e-3
 
@@ -114,14 +129,11 @@ def _finish(
     names: Sequence[str],
     channels: Sequence[str] | None,
 ) -> Recording:
-    recording = Recording(np.asarray(data_uv, dtype=float), fs_hz, tuple(names),
-                          source=str(path))
+    recording = Recording(np.asarray(data_uv, dtype=float), fs_hz, tuple(names), source=str(path))
     return select_channels(recording, channels)
 
 
-def read_edf(
-    path: str | Path, *, channels: Sequence[str] | None = None
-) -> Recording:
+def read_edf(path: str | Path, *, channels: Sequence[str] | None = None) -> Recording:
     """Read an EDF/EDF+ or BDF/BDF+ file with edfio.
 
     Parameters
@@ -226,8 +238,8 @@ def read_csv(
     Raises
     ------
     InputError
-        Missing file, non-numeric cell, ragged rows, irregular ``time`` column, no sampling
-        rate, unknown channel, NaN or flat channel.
+        Missing or unreadable file, fewer than two samples, non-numeric cell, ragged rows,
+        irregular ``time`` column, no sampling rate, unknown channel, NaN or flat channel.
     """
     path = Path(path)
     _check_file(path)
@@ -235,17 +247,36 @@ def read_csv(
         with path.open(newline="", encoding="utf-8-sig") as handle:
             rows = list(csv.reader(handle))
     except (OSError, UnicodeDecodeError) as exc:
-        raise input_error(f"cannot read {path}", expected="a UTF-8 CSV file",
-                          found=type(exc).__name__, fix="check the file") from None
+        raise input_error(
+            f"cannot read {path}",
+            expected="a UTF-8 CSV file",
+            found=getattr(exc, "strerror", None) or type(exc).__name__,
+            fix="check the file and its permissions",
+        ) from None
     rows = [row for row in rows if row and any(cell.strip() for cell in row)]
     if len(rows) < 2:
-        raise input_error(f"{path} has no data rows", expected="a header and samples",
-                          found=f"{len(rows)} non-empty rows", fix="check the file")
+        raise input_error(
+            f"{path} has no data rows",
+            expected="a header and samples",
+            found=f"{len(rows)} non-empty rows",
+            fix="check the file",
+        )
+    if len(rows) < 3:
+        raise input_error(
+            f"{path} is too short",
+            expected="a header and at least two samples",
+            found=f"{len(rows) - 1} sample row",
+            fix="use a longer recording",
+        )
     header = [cell.strip() for cell in rows[0]]
     widths = {len(row) for row in rows}
     if widths != {len(header)}:
-        raise input_error(f"{path} has ragged rows", expected=f"{len(header)} cells a row",
-                          found=f"row widths {sorted(widths)}", fix="check the file")
+        raise input_error(
+            f"{path} has ragged rows",
+            expected=f"{len(header)} cells a row",
+            found=f"row widths {sorted(widths)}",
+            fix="check the file",
+        )
     try:
         values = np.array(rows[1:], dtype=float)
     except ValueError:
@@ -266,16 +297,21 @@ def read_csv(
             raise input_error(
                 f"{path} has an irregular time column",
                 expected="uniformly increasing times in seconds",
-                found=f"steps from {steps.min():g} to {steps.max():g} s" if steps.size
+                found=f"steps from {steps.min():g} to {steps.max():g} s"
+                if steps.size
                 else "one sample",
                 fix="resample to a uniform rate, or drop the time column and pass --fs",
             )
         fs_file = 1.0 / step
         values = np.delete(values, column, axis=1)
-        header = header[:column] + header[column + 1:]
+        header = header[:column] + header[column + 1 :]
     if not header:
-        raise input_error(f"{path} has no channel columns", expected="at least one channel",
-                          found="only a time column", fix="check the file")
+        raise input_error(
+            f"{path} has no channel columns",
+            expected="at least one channel",
+            found="only a time column",
+            fix="check the file",
+        )
     fs = _resolve_fs(path, fs_file, fs_hz)
     recording = _finish(path, values.T, fs, header, None)
     return select_channels(recording, channels)
@@ -315,8 +351,12 @@ def read_npy(
     try:
         data = np.load(path, allow_pickle=False)
     except (ValueError, OSError) as exc:
-        raise input_error(f"cannot read {path}", expected="a .npy array of numbers",
-                          found=str(exc).splitlines()[0], fix="save with numpy.save") from None
+        raise input_error(
+            f"cannot read {path}",
+            expected="a .npy array of numbers",
+            found=str(exc).splitlines()[0],
+            fix="save with numpy.save",
+        ) from None
     fs = _resolve_fs(path, None, fs_hz)
     data = _orient(path, np.asarray(data, dtype=float), None, layout)
     names = [f"ch{i + 1}" for i in range(data.shape[0])]
@@ -358,16 +398,23 @@ def read_npz(
         with np.load(path, allow_pickle=False) as archive:
             arrays = {key: archive[key] for key in archive.files}
     except (ValueError, OSError, zipfile.BadZipFile) as exc:
-        raise input_error(f"cannot read {path}", expected="a .npz archive",
-                          found=str(exc).splitlines()[0] or type(exc).__name__,
-                          fix="save with numpy.savez(data=..., fs=..., ch_names=...)") from None
+        raise input_error(
+            f"cannot read {path}",
+            expected="a .npz archive",
+            found=str(exc).splitlines()[0] or type(exc).__name__,
+            fix="save with numpy.savez(data=..., fs=..., ch_names=...)",
+        ) from None
     if "data" not in arrays:
-        raise input_error(f"{path} has no 'data' array", expected="arrays data, fs, ch_names",
-                          found=", ".join(sorted(arrays)) or "no arrays",
-                          fix="save with numpy.savez(data=..., fs=..., ch_names=...)")
+        raise input_error(
+            f"{path} has no 'data' array",
+            expected="arrays data, fs, ch_names",
+            found=", ".join(sorted(arrays)) or "no arrays",
+            fix="save with numpy.savez(data=..., fs=..., ch_names=...)",
+        )
     fs_file = float(np.asarray(arrays["fs"]).item()) if "fs" in arrays else None
-    names = [str(n) for n in np.asarray(arrays["ch_names"]).ravel()] \
-        if "ch_names" in arrays else None
+    names = (
+        [str(n) for n in np.asarray(arrays["ch_names"]).ravel()] if "ch_names" in arrays else None
+    )
     data = _orient(path, np.asarray(arrays["data"], dtype=float), names, layout)
     fs = _resolve_fs(path, fs_file, fs_hz)
     if names is None:
@@ -454,28 +501,47 @@ def read_pairs(path: str | Path) -> tuple[SubjectPair, ...]:
     Raises
     ------
     InputError
-        Missing file or columns, repeated subject, fewer than two pairs.
+        Missing or unreadable file, missing columns, repeated subject, fewer than two
+        pairs.
     """
     path = Path(path)
     _check_file(path)
-    with path.open(newline="", encoding="utf-8-sig") as handle:
-        rows = [row for row in csv.reader(handle) if row and any(c.strip() for c in row)]
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as handle:
+            rows = [row for row in csv.reader(handle) if row and any(c.strip() for c in row)]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise input_error(
+            f"cannot read {path}",
+            expected="a UTF-8 CSV list of pairs",
+            found=getattr(exc, "strerror", None) or type(exc).__name__,
+            fix="check the file and its permissions",
+        ) from None
     header = [cell.strip().lower() for cell in rows[0]] if rows else []
     if not {"subject", "pre", "post"} <= set(header):
-        raise input_error(f"{path} is not a list of pairs", expected="header subject,pre,post",
-                          found=",".join(header) or "an empty file",
-                          fix="write one subject,pre,post row per subject")
+        raise input_error(
+            f"{path} is not a list of pairs",
+            expected="header subject,pre,post",
+            found=",".join(header) or "an empty file",
+            fix="write one subject,pre,post row per subject",
+        )
     index = [header.index(key) for key in ("subject", "pre", "post")]
     pairs = []
     for row in rows[1:]:
         if len(row) != len(header):
-            raise input_error(f"{path} has a ragged row", expected=f"{len(header)} cells",
-                              found=f"{len(row)}: {','.join(row)}", fix="check the file")
+            raise input_error(
+                f"{path} has a ragged row",
+                expected=f"{len(header)} cells",
+                found=f"{len(row)}: {','.join(row)}",
+                fix="check the file",
+            )
         subject, pre, post = (row[i].strip() for i in index)
         pairs.append(SubjectPair(subject, path.parent / pre, path.parent / post))
     subjects = [pair.subject for pair in pairs]
     if len(pairs) < 2 or len(set(subjects)) != len(subjects):
-        raise input_error(f"{path} lists too few or repeated subjects",
-                          expected="at least two distinct subjects",
-                          found=", ".join(subjects) or "none", fix="list each subject once")
+        raise input_error(
+            f"{path} lists too few or repeated subjects",
+            expected="at least two distinct subjects",
+            found=", ".join(subjects) or "none",
+            fix="list each subject once",
+        )
     return tuple(pairs)

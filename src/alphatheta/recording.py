@@ -37,8 +37,9 @@ class Recording:
     Raises
     ------
     InputError
-        If the shape, sampling rate or names are inconsistent, a channel has a NaN or
-        infinite sample, or a channel is flat (zero peak-to-peak amplitude).
+        If the shape, sampling rate or names are inconsistent, there are fewer than two
+        samples, a channel has a NaN or infinite sample, or a channel is flat (zero
+        peak-to-peak amplitude). Length is checked before flatness.
     """
 
     data_uv: np.ndarray
@@ -71,6 +72,13 @@ class Recording:
                 expected=f"{data.shape[0]} unique names",
                 found=f"{len(names)} names ({len(set(names))} unique)",
                 fix="give one unique name per channel",
+            )
+        if data.shape[1] < 2:  # before the flatness test: one sample is always "flat"
+            raise input_error(
+                f"{where} is too short",
+                expected="at least two samples per channel (an analysis needs two windows)",
+                found=f"{data.shape[1]} sample",
+                fix="use a longer recording",
             )
         finite = np.isfinite(data).all(axis=1)
         if not finite.all():

@@ -65,14 +65,17 @@ def test_npy_and_npz_both_orientations(tmp_path, data_uv):
     assert read_npz(tmp_path / "sq.npz", layout="samples_first").data_uv.shape == (3, 3)
 
 
-@pytest.mark.parametrize(("kind", "unit", "scale"), [("edf", "uV", 1.0), ("edf", "mV", 1e3),
-                                                      ("bdf", "uV", 1.0)])
+@pytest.mark.parametrize(
+    ("kind", "unit", "scale"), [("edf", "uV", 1.0), ("edf", "mV", 1e3), ("bdf", "uV", 1.0)]
+)
 def test_edf_and_bdf(tmp_path, data_uv, kind, unit, scale):
     values = data_uv / scale
     lo, hi = float(values.min()) * 1.1, float(values.max()) * 1.1
     cls, sig = (Edf, EdfSignal) if kind == "edf" else (Bdf, BdfSignal)
-    signals = [sig(values[i], FS_HZ, label=name, physical_dimension=unit,
-                   physical_range=(lo, hi)) for i, name in enumerate(("O1", "O2", "Pz"))]
+    signals = [
+        sig(values[i], FS_HZ, label=name, physical_dimension=unit, physical_range=(lo, hi))
+        for i, name in enumerate(("O1", "O2", "Pz"))
+    ]
     path = tmp_path / f"r.{kind}"
     cls(signals).write(path)
     rec = read_recording(path, channels=["O2", "Pz"])
@@ -83,9 +86,11 @@ def test_edf_and_bdf(tmp_path, data_uv, kind, unit, scale):
 
 
 def test_edf_refusals(tmp_path, data_uv):
-    signals = [EdfSignal(data_uv[0], FS_HZ, label="O1", physical_dimension="uV"),
-               EdfSignal(data_uv[1, ::2], FS_HZ / 2, label="EOG", physical_dimension="uV"),
-               EdfSignal(data_uv[2], FS_HZ, label="Temp", physical_dimension="degC")]
+    signals = [
+        EdfSignal(data_uv[0], FS_HZ, label="O1", physical_dimension="uV"),
+        EdfSignal(data_uv[1, ::2], FS_HZ / 2, label="EOG", physical_dimension="uV"),
+        EdfSignal(data_uv[2], FS_HZ, label="Temp", physical_dimension="degC"),
+    ]
     path = tmp_path / "mixed.edf"
     Edf(signals).write(path)
     with pytest.raises(InputError, match="mixes sampling rates"):
@@ -178,3 +183,25 @@ def test_read_pairs(tmp_path):
     (tmp_path / "one.csv").write_text("subject,pre,post\ns1,a.csv,b.csv\n")
     with pytest.raises(InputError, match="too few or repeated"):
         read_pairs(tmp_path / "one.csv")
+
+
+def test_length_is_checked_before_flatness(tmp_path):
+    (tmp_path / "one.csv").write_text("O1,O2\n1.5,2.5\n")
+    with pytest.raises(InputError, match="too short") as exc:
+        read_csv(tmp_path / "one.csv", fs_hz=FS_HZ)
+    _assert_one_line(exc)
+    (tmp_path / "one_t.csv").write_text("time,O1\n0,1\n")
+    with pytest.raises(InputError, match="too short"):
+        read_csv(tmp_path / "one_t.csv")
+    with pytest.raises(InputError, match="too short"):
+        Recording(np.array([[1.0], [2.0]]), FS_HZ, ("O1", "O2"))
+    np.save(tmp_path / "one.npy", np.array([[3.0], [4.0]]))
+    with pytest.raises(InputError, match="too short"):
+        read_npy(tmp_path / "one.npy", fs_hz=FS_HZ, layout="channels_first")
+
+
+def test_unreadable_pairs_list_is_input_error(tmp_path):
+    (tmp_path / "pairs.csv").write_bytes(b"\xff\xfe\x00\x81 not text")
+    with pytest.raises(InputError, match="cannot read") as exc:
+        read_pairs(tmp_path / "pairs.csv")
+    _assert_one_line(exc)
