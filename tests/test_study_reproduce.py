@@ -10,6 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from armrecruit.analysis.recruitment import RECRUITMENT_COLUMNS, RecruitmentCriteria
@@ -242,6 +243,7 @@ def test_failed_write_leaves_the_old_output_untouched(tmp_path, monkeypatch):
 
     out = tmp_path / "r"
     out.mkdir()
+    (out / ".armrecruit-output").write_text("")  # a previous output, which a run may replace
     (out / "keep.txt").write_text("old")
 
     def broken(*args, **kwargs):
@@ -250,7 +252,7 @@ def test_failed_write_leaves_the_old_output_untouched(tmp_path, monkeypatch):
     monkeypatch.setattr(figures, "draw_all", broken)
     with pytest.raises(RuntimeError, match="disk full"):
         reproduce(out=out, loads_kg=(0.0,), fine_sweep_kg=None)
-    assert [p.name for p in out.iterdir()] == ["keep.txt"]
+    assert sorted(p.name for p in out.iterdir()) == [".armrecruit-output", "keep.txt"]
     assert [p.name for p in tmp_path.iterdir()] == ["r"]  # no staging folder left
 
 
@@ -328,3 +330,125 @@ def test_tutorial_python_blocks_run(tmp_path, monkeypatch):
     for block in blocks:
         exec(compile(block, str(tutorial), "exec"), namespace)
     assert (tmp_path / "results" / "report.html").is_file()
+
+
+def test_summary_header_is_the_force_summary_plus_recruitment(cli_out: Path):
+    """summary.csv keeps its documented column order (docs/reproduction.md), built from the
+    one definition of the force summary's columns."""
+    from armrecruit.analysis.summary import SUMMARY_COLUMNS
+
+    documented = (
+        "muscle,load_kg,passive,avg_force_n,max_force_n,max_activation,avg_activation,"
+        "recruited,contributes,saturated,onset_s,offset_s,infeasible_frames"
+    )
+    assert ",".join(_header(cli_out / "summary.csv")) == documented
+    docs = Path(__file__).resolve().parents[1] / "docs" / "reproduction.md"
+    assert f"`{documented}`" in docs.read_text(encoding="utf-8")
+    assert set(SUMMARY_COLUMNS) <= set(REPRODUCE_SUMMARY_COLUMNS)
+    assert set(REPRODUCE_SUMMARY_COLUMNS) - set(SUMMARY_COLUMNS) <= set(RECRUITMENT_COLUMNS)
+
+
+def test_summary_rows_refuse_mismatched_recruitment_even_under_python_O():
+    """The row pairing is checked by a raised error, not an assert (removed by -O)."""
+    from dataclasses import replace
+
+    result = reproduce(out=None, loads_kg=(0.0, 2.0), fine_sweep_kg=None, figures=False)
+    assert len(result.summary_rows()) == 7 * 2 * 2
+    shuffled = replace(result, recruitment=tuple(reversed(result.recruitment)))
+    with pytest.raises(RuntimeError, match="expected the recruitment row"):
+        shuffled.summary_rows()
+    with pytest.raises(RuntimeError, match="one recruitment row per summary row"):
+        replace(result, recruitment=result.recruitment[:-1]).summary_rows()
+    code = (
+        "import pytest\n"
+        "from dataclasses import replace\n"
+        "from armrecruit.study import reproduce\n"
+        "r = reproduce(out=None, loads_kg=(0.0,), fine_sweep_kg=None, figures=False)\n"
+        "bad = replace(r, recruitment=tuple(reversed(r.recruitment)))\n"
+        "with pytest.raises(RuntimeError):\n"
+        "    bad.summary_rows()\n"
+        "print('raised')\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-O", "-c", code], capture_output=True, text=True, check=True
+    )
+    assert out.stdout.strip() == "raised"
+
+
+@pytest.mark.parametrize(
+    ("option", "relative", "expected"),
+    [
+        (
+            "--reference-moments",
+            "InverseKinematics/arm26_InverseKinematics.mot",
+            "r_shoulder_elev_moment, r_elbow_flex_moment",
+        ),
+        (
+            "--reference-forces",
+            "InverseDynamics/FilteredResults/arm26_InverseDynamics.sto",
+            "a column named after a muscle",
+        ),
+        (
+            "--reference-moments",
+            "StaticOptimization/PhysiologicalResults/arm26_StaticOptimization_force.sto",
+            "r_shoulder_elev_moment",
+        ),
+    ],
+)
+def test_cli_refuses_a_reference_without_the_expected_columns(
+    tmp_path, arm26_dir, capsys, option, relative, expected
+):
+    """Joint angles are not moments: a motion file as --reference-moments (or moments as
+    forces) exits 2 with one line, and nothing is written."""
+    from armrecruit.cli import main
+
+    out = tmp_path / "r"
+    code = main(["reproduce", option, str(arm26_dir / relative), "--out", str(out), "--quiet"])
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert expected in err and "found columns" in err and "fix: pass OpenSim's" in err
+    assert not out.exists()
+    assert [p.name for p in tmp_path.iterdir()] == []  # no staging folder either
+
+
+@pytest.mark.filterwarnings("ignore::armrecruit.errors.RangeWarning")  # frame 0 at -3 deg
+def test_opensim_reference_files_are_accepted_and_overlaid(tmp_path, arm26_dir):
+    from armrecruit.report.figures import (
+        FIGURE_CAPTIONS,
+        figure_captions,
+        reference_force_columns,
+        reference_moment_columns,
+    )
+
+    result = reproduce(
+        motion=arm26_dir / "InverseKinematics" / "arm26_InverseKinematics.mot",
+        reference_moments=arm26_dir
+        / "InverseDynamics"
+        / "FilteredResults"
+        / "arm26_InverseDynamics.sto",
+        reference_forces=arm26_dir
+        / "StaticOptimization"
+        / "PhysiologicalResults"
+        / "arm26_StaticOptimization_force.sto",
+        loads_kg=(0.0,),
+        fine_sweep_kg=None,
+        out=tmp_path / "r",
+    )
+    moments = reference_moment_columns(result)
+    assert list(moments) == ["r_shoulder_elev", "r_elbow_flex"]
+    table = result.reference_moments
+    assert table is not None
+    np.testing.assert_array_equal(
+        moments["r_elbow_flex"], table.data[:, table.labels.index("r_elbow_flex_moment")]
+    )
+    assert sorted(reference_force_columns(result)) == sorted(
+        ("TRIlong", "TRIlat", "TRImed", "BIClong", "BICshort", "BRA")
+    )  # arm26 has no BRD
+    captions = figure_captions(result)
+    assert captions["fig4_joint_moments"] != FIGURE_CAPTIONS["fig4_joint_moments"]
+    assert "r_shoulder_elev, r_elbow_flex" in captions["fig4_joint_moments"]
+    assert "BRA" in captions["fig5_forces_no_load"]
+    report = (tmp_path / "r" / "report.md").read_text(encoding="utf-8")
+    assert captions["fig4_joint_moments"] in report
+    assert captions["fig5_forces_no_load"] in report

@@ -40,6 +40,7 @@ from armrecruit.analysis.recruitment import (
     RecruitmentCriteria,
     recruitment_table,
 )
+from armrecruit.analysis.summary import SUMMARY_COLUMNS, summarize_cases
 from armrecruit.analysis.sweep import LoadSweep, load_sweep
 from armrecruit.errors import InputError
 
@@ -54,7 +55,10 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = [
     "DEFAULT_FINE_SWEEP_KG",
     "REPRODUCE_SUMMARY_COLUMNS",
+    "SOLVER_COLUMNS",
+    "SUMMARY_RECRUITMENT_COLUMNS",
     "ReproductionResult",
+    "reference_moment_labels",
     "reproduce",
 ]
 
@@ -62,21 +66,18 @@ __all__ = [
 DEFAULT_FINE_SWEEP_KG: np.ndarray = np.arange(0.0, 10.25, 0.25)
 DEFAULT_FINE_SWEEP_KG.setflags(write=False)
 
-#: Columns of ``DIR/summary.csv``: one row per muscle, load and passive setting.
-REPRODUCE_SUMMARY_COLUMNS = (
-    "muscle",
-    "load_kg",
-    "passive",
-    "avg_force_n",
-    "max_force_n",
-    "max_activation",
-    "avg_activation",
-    "recruited",
-    "contributes",
-    "saturated",
-    "onset_s",
-    "offset_s",
-    "infeasible_frames",
+#: Recruitment columns that ``DIR/summary.csv`` adds to
+#: :data:`armrecruit.analysis.summary.SUMMARY_COLUMNS` (from
+#: :data:`armrecruit.analysis.recruitment.RECRUITMENT_COLUMNS`).
+SUMMARY_RECRUITMENT_COLUMNS = ("recruited", "contributes", "saturated", "onset_s", "offset_s")
+
+_INSERT_AT = SUMMARY_COLUMNS.index("infeasible_frames")
+
+#: Columns of ``DIR/summary.csv``: one row per muscle, load and passive setting. The force
+#: and activation summary of :data:`armrecruit.analysis.summary.SUMMARY_COLUMNS` with
+#: :data:`SUMMARY_RECRUITMENT_COLUMNS` inserted before ``infeasible_frames``.
+REPRODUCE_SUMMARY_COLUMNS: tuple[str, ...] = (
+    SUMMARY_COLUMNS[:_INSERT_AT] + SUMMARY_RECRUITMENT_COLUMNS + SUMMARY_COLUMNS[_INSERT_AT:]
 )
 
 Progress = Callable[[str], None]
@@ -192,27 +193,31 @@ class ReproductionResult:
         raise KeyError(f"no finding {key!r}; findings: {[f.key for f in self.findings]}")
 
     def summary_rows(self) -> list[dict[str, Any]]:
-        """One row per muscle, load and passive setting (:data:`REPRODUCE_SUMMARY_COLUMNS`)."""
-        from armrecruit.analysis.summary import summarize_cases
+        """One row per muscle, load and passive setting (:data:`REPRODUCE_SUMMARY_COLUMNS`).
 
+        Raises
+        ------
+        RuntimeError
+            If the force summary and the recruitment do not list the same cases and muscles
+            in the same order (a defect: both go case by case, muscle by muscle).
+        """
         base = summarize_cases(self.cases)
         extra = [row for entry in self.recruitment for row in entry.rows()]
+        if len(base) != len(extra):
+            raise RuntimeError(
+                f"expected one recruitment row per summary row; found {len(extra)} recruitment "
+                f"rows for {len(base)} summary rows; fix: build recruitment from result.cases"
+            )
         rows = []
         for row, more in zip(base, extra, strict=True):
-            # summarize_cases and CaseRecruitment.rows both go case by case, muscle by muscle
-            assert (row["muscle"], row["load_kg"], row["passive"]) == (
-                more["muscle"],
-                more["load_kg"],
-                more["passive"],
-            )
-            rows.append(
-                {
-                    **row,
-                    **{k: more[k] for k in ("recruited", "contributes", "saturated")},
-                    "onset_s": more["onset_s"],
-                    "offset_s": more["offset_s"],
-                }
-            )
+            key = (row["muscle"], row["load_kg"], row["passive"])
+            found = (more["muscle"], more["load_kg"], more["passive"])
+            if key != found:
+                raise RuntimeError(
+                    f"expected the recruitment row of {key} (muscle, load_kg, passive); found "
+                    f"{found}; fix: build recruitment from result.cases, in the same order"
+                )
+            rows.append({**row, **{k: more[k] for k in SUMMARY_RECRUITMENT_COLUMNS}})
         return rows
 
     def to_dataframe(self) -> pd.DataFrame:
@@ -286,18 +291,86 @@ def _max_isometric_forces(model: ArmModel) -> dict[str, float]:
     return {p.name: float(p.max_isometric_force_n) for p in muscle_set_from_model(model).parameters}
 
 
-def _read_reference(path: str | Path | None, what: str) -> StorageTable | None:
+_REFERENCE_FIX = {
+    "moments": "pass OpenSim's inverse-dynamics .sto (e.g. arm26_InverseDynamics.sto)",
+    "forces": "pass OpenSim's static-optimization *_force.sto "
+    "(e.g. arm26_StaticOptimization_force.sto)",
+}
+
+
+def reference_moment_labels(coordinates: Sequence[str]) -> tuple[str, ...]:
+    """Column labels of OpenSim's inverse-dynamics ``.sto`` for ``coordinates``.
+
+    Parameters
+    ----------
+    coordinates : sequence of str
+        The model's coordinate names.
+
+    Returns
+    -------
+    tuple of str
+        ``<coordinate>_moment`` for each coordinate (OpenSim's labels for rotational
+        coordinates), in order.
+    """
+    return tuple(f"{name}_moment" for name in coordinates)
+
+
+def _read_reference(
+    path: str | Path | None,
+    kind: Literal["moments", "forces"],
+    *,
+    coordinates: Sequence[str],
+    muscles: Sequence[str],
+) -> StorageTable | None:
+    """Read an OpenSim reference file and check it holds what it will be overlaid as.
+
+    Parameters
+    ----------
+    path : path or None
+        The file; ``None`` reads nothing.
+    kind : {"moments", "forces"}
+        ``"moments"``: an inverse-dynamics ``.sto`` with a ``<coordinate>_moment`` column
+        for every coordinate; ``"forces"``: a static-optimization ``*_force.sto`` with a
+        column named after at least one of ``muscles``.
+    coordinates, muscles : sequence of str
+        The model's coordinate and muscle names.
+
+    Returns
+    -------
+    StorageTable or None
+
+    Raises
+    ------
+    InputError
+        No such file, an unreadable file, or the wrong columns (for example a motion file of
+        joint angles passed as moments).
+    """
     if path is None:
         return None
     from armrecruit.io.storage import read_storage
 
     path = Path(path)
+    option = f"--reference-{kind}"
     if not path.is_file():
         raise InputError(
-            f"expected an OpenSim {what} .sto file; found no file {path}; "
-            f"fix: pass an existing --reference-{what.split()[0]} file"
+            f"expected an OpenSim {kind} .sto file for {option}; found no file {path}; "
+            f"fix: {_REFERENCE_FIX[kind]}"
         )
-    return read_storage(path)
+    table = read_storage(path)
+    if kind == "moments":
+        expected = reference_moment_labels(coordinates)
+        ok = all(label in table.labels for label in expected)
+        wanted = f"columns {', '.join(expected)}"
+    else:
+        expected = tuple(muscles)
+        ok = any(label in table.labels for label in expected)
+        wanted = f"a column named after a muscle of the model ({', '.join(expected)})"
+    if not ok:
+        raise InputError(
+            f"expected {wanted} in the {option} file {path.name}; found columns "
+            f"{list(table.labels)}; fix: {_REFERENCE_FIX[kind]}"
+        )
+    return table
 
 
 def _sweep_loads(fine_sweep_kg: Iterable[float] | None) -> tuple[float, ...]:
@@ -352,10 +425,13 @@ def reproduce(
     angle_unit : {"deg", "rad"}, optional
         Unit of a motion file that does not state it.
     reference_moments : path, optional
-        OpenSim inverse-dynamics ``.sto`` (no load) to overlay on the joint moments.
+        OpenSim inverse-dynamics ``.sto`` (no load) to overlay on the joint moments; it must
+        have a ``<coordinate>_moment`` column for every coordinate of the model
+        (``r_shoulder_elev_moment``, ``r_elbow_flex_moment``).
     reference_forces : path, optional
-        OpenSim static-optimization force ``.sto`` (no load, no passive force) to overlay on
-        the forces without load.
+        OpenSim static-optimization ``*_force.sto`` (no load, no passive force) to overlay on
+        the forces without load; at least one column must be named after a muscle of the
+        model.
     out : path or None
         Output folder, replaced atomically; ``None`` writes nothing.
     progress : callable, optional
@@ -378,10 +454,13 @@ def reproduce(
     Raises
     ------
     InputError
-        For a bad motion, model, load, sweep or reference file; nothing is written.
+        For a bad motion, model, load, sweep or reference file (including a reference
+        without the columns above, such as a motion file of joint angles); nothing is
+        written.
     """
     from armrecruit.io.builtin import BUILTIN_MOTION_NAME
     from armrecruit.model.model import ArmModel, load_model
+    from armrecruit.muscles.muscle_set import muscle_set_from_model
     from armrecruit.pipeline import analyze, load_motion
 
     say = progress or (lambda message: None)
@@ -389,14 +468,19 @@ def reproduce(
     timings: dict[str, float] = {}
     start = time.perf_counter()
     sweep_loads = _sweep_loads(fine_sweep_kg)
-    refs_moments = _read_reference(reference_moments, "moments file")
-    refs_forces = _read_reference(reference_forces, "forces file")
+    # The model and motion are read once; the three analyses share them. The references
+    # are checked against the model's coordinates and muscles before anything is solved.
+    arm = model if isinstance(model, ArmModel) else load_model(model)
+    names = {
+        "coordinates": arm.coordinates,
+        "muscles": [p.name for p in muscle_set_from_model(arm).parameters],
+    }
+    refs_moments = _read_reference(reference_moments, "moments", **names)
+    refs_forces = _read_reference(reference_forces, "forces", **names)
     timings["read_references"] = time.perf_counter() - start
 
     tick = time.perf_counter()
-    # The motion and model are read once; the three analyses share them.
     trajectory = load_motion(motion, angle_unit=angle_unit, column_map=column_map)
-    arm = model if isinstance(model, ArmModel) else load_model(model)
     common: dict[str, Any] = {"motion": trajectory, "model": arm, "lowpass_hz": lowpass_hz}
     passive = analyze(loads_kg=loads_kg, passive=True, **common)
     no_passive = analyze(loads_kg=loads_kg, passive=False, **common)

@@ -16,6 +16,7 @@ from armrecruit.analysis.recruitment import (
     held_runs,
     recruitment_of_case,
     recruitment_table,
+    time_average,
 )
 from armrecruit.errors import InputError
 
@@ -151,3 +152,72 @@ def test_criteria_reject_impossible_values(kwargs):
 def test_criteria_describe_names_the_thresholds():
     text = RecruitmentCriteria().describe()
     assert "0.05" in text and "50 ms" in text and "0.999" in text and "5 % F0" in text
+
+
+def test_at_the_ends_50_ms_takes_seven_frames_six_last_45_8_ms(time_s):
+    """The first and last frames stand for half an interval: a 6-frame run touching an end
+    lasts 5.5 intervals (45.8 ms) and does not count; 7 frames (54.2 ms) do."""
+    n = time_s.size
+    mask = np.zeros((n, 4), dtype=bool)
+    mask[:6, 0] = True  # start, 6 frames
+    mask[:7, 1] = True  # start, 7 frames
+    mask[n - 6 :, 2] = True  # end, 6 frames
+    mask[n - 7 :, 3] = True  # end, 7 frames
+    held, _, _, duration = held_runs(mask, time_s, 0.05)
+    assert held.tolist() == [False, True, False, True]
+    assert duration[1] == pytest.approx(6.5 * DT) and duration[3] == pytest.approx(6.5 * DT)
+    _, _, _, six = held_runs(mask[:, [0, 2]], time_s, 0.0)
+    np.testing.assert_allclose(six, 5.5 * DT)  # 45.8 ms
+
+
+def test_time_average_is_the_frame_mean_for_uniform_sampling(time_s):
+    rng = np.random.default_rng(3)
+    values = rng.uniform(0.0, 100.0, (time_s.size, 3))
+    np.testing.assert_array_equal(time_average(values, time_s), values.mean(axis=0))
+    # times printed with 8 decimals (as in a .mot file) still count as uniform
+    printed = np.round(time_s, 8)
+    np.testing.assert_array_equal(time_average(values, printed), values.mean(axis=0))
+
+
+def test_time_average_weights_non_uniform_frames_by_their_time():
+    """Ten frames 0.01 s apart at value 0, then three 0.3 s apart at 1: the frame mean is
+    3/13 = 0.23; by time, the zeros stand for 0.17 s (the last one for half the 0.31 s
+    gap), the ones for 0.905 s, of 1.155 s in all (the motion plus half an interval at
+    each end): 0.78."""
+    time_s = np.concatenate((np.linspace(0.0, 0.09, 10), [0.4, 0.7, 1.0]))
+    values = np.concatenate((np.zeros(10), np.ones(3)))
+    weights = frame_weights_s(time_s)
+    weights[0] += 0.5 * (time_s[1] - time_s[0])
+    weights[-1] += 0.5 * (time_s[-1] - time_s[-2])
+    expected = (weights @ values) / weights.sum()
+    assert time_average(values, time_s) == pytest.approx(expected, rel=1e-12)
+    assert time_average(values, time_s) == pytest.approx(0.905 / 1.155, rel=1e-12)
+    assert values.mean() == pytest.approx(3 / 13)
+    with pytest.raises(InputError, match="one row of values per frame"):
+        time_average(values[:-1], time_s)
+
+
+def test_time_average_is_continuous_at_uniform_sampling(time_s):
+    """A slightly jittered motion gives nearly the frame mean: no jump at the switch."""
+    rng = np.random.default_rng(4)
+    values = rng.uniform(0.0, 1.0, time_s.size)
+    jittered = time_s + rng.uniform(-1e-5, 1e-5, time_s.size) * DT
+    jittered[0], jittered[-1] = time_s[0], time_s[-1]
+    assert time_average(values, jittered) == pytest.approx(values.mean(), abs=1e-4)
+
+
+def test_recruitment_and_summary_averages_over_time_for_non_uniform_frames(case_factory, f0_n):
+    from armrecruit.analysis.summary import summarize_cases
+
+    time_s = np.concatenate((np.linspace(0.0, 0.09, 10), [0.4, 0.7, 1.0]))
+    activation = np.zeros((time_s.size, len(f0_n)))
+    activation[10:, 0] = 0.5  # BIClong at 0.5 over the sparse last 0.9 s
+    case = case_factory(2.0, activation, time_s=time_s)
+    entry = recruitment_of_case(case, max_isometric_force_n=f0_n)
+    (row, *_) = summarize_cases([case])
+    expected_a = float(time_average(activation[:, 0], time_s))
+    assert expected_a == pytest.approx(0.5 * 0.905 / 1.155)  # frame mean: 0.5 * 3 / 13
+    assert row["avg_activation"] == pytest.approx(expected_a)
+    assert row["muscle"] == "BIClong"
+    assert row["avg_force_n"] == pytest.approx(expected_a * f0_n["BIClong"])
+    assert entry.avg_force_n[0] == pytest.approx(row["avg_force_n"])

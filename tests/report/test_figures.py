@@ -79,3 +79,20 @@ def test_drawing_does_not_use_pyplot(reproduction, tmp_path):
     fig_module.draw_all(reproduction, tmp_path)
     assert "matplotlib.pyplot" not in sys.modules
     assert len(list(tmp_path.glob("*.png"))) == len(fig_module.FIGURE_CAPTIONS)
+
+
+def test_joint_angle_columns_are_never_drawn_as_moments(arm26_dir, reproduction):
+    """Even when a result holds a motion file as its reference (not via reproduce, which
+    refuses it), no angle column is plotted as OpenSim's moment and no caption says so."""
+    from dataclasses import replace
+
+    from armrecruit.io.storage import read_storage
+
+    angles = read_storage(arm26_dir / "InverseKinematics/arm26_InverseKinematics.mot")
+    assert "r_elbow_flex" in angles.labels
+    wrong = replace(reproduction, reference_moments=angles, reference_forces=angles)
+    assert fig_module.reference_moment_columns(wrong) == {}
+    assert fig_module.reference_force_columns(wrong) == {}
+    axes = _axes_of(wrong, "joint_moments_figure")
+    assert "OpenSim, 0 kg" not in [line.get_label() for ax in axes for line in ax.get_lines()]
+    assert fig_module.figure_captions(wrong) == fig_module.FIGURE_CAPTIONS

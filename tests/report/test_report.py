@@ -113,3 +113,65 @@ def test_every_study_muscle_has_its_own_fixed_colour():
 )
 def test_format_cell(value, text):
     assert format_cell(value) == text
+
+
+def test_captions_mention_no_overlay_without_references(reproduction, out_dir: Path):
+    from armrecruit.report.figures import figure_captions
+
+    assert reproduction.reference_moments is None and reproduction.reference_forces is None
+    assert figure_captions(reproduction) == FIGURE_CAPTIONS
+    for name in ("report.md", "report.html"):
+        text = (out_dir / name).read_text(encoding="utf-8")
+        assert "OpenSim's inverse dynamics" not in text
+        assert "OpenSim's static optimization" not in text
+
+
+def _muscle_table(result):
+    (section,) = [s for s in report_sections(result) if s.title == "Model and parameters"]
+    (table,) = [t for t in section.tables if t.columns[0] == "muscle"]
+    return {row[0]: dict(zip(table.columns, row, strict=True)) for row in table.rows}
+
+
+def test_muscle_parameters_and_sources_come_from_the_model_used(reproduction):
+    from dataclasses import replace
+
+    from armrecruit.study import reproduce
+
+    rows = _muscle_table(reproduction)
+    model = reproduction.model
+    for entry in model.muscle_table:
+        row = rows[entry["name"]]
+        assert row["F0 (N)"] == format_cell(float(entry["max_isometric_force_n"]))
+        assert row["l_ts (m)"] == format_cell(float(entry["tendon_slack_length_m"]))
+    assert rows["BRD"]["source"] == "Holzbaur et al. (2005)"
+    assert {rows[m]["source"] for m in rows if m != "BRD"} == {
+        "OpenSim arm26.osim (as the arm26 preset)"
+    }
+    # A model whose BIClong is stronger: the report shows its F0 and no arm26 source.
+    tables = [
+        {**entry, "max_isometric_force_n": 900.0} if entry["name"] == "BIClong" else entry
+        for entry in model.muscle_table
+    ]
+    stronger = replace(model, name="stronger", muscle_table=tuple(tables))
+    result = reproduce(model=stronger, out=None, loads_kg=(0.0,), fine_sweep_kg=None, figures=False)
+    rows = _muscle_table(result)
+    assert rows["BIClong"]["F0 (N)"] == "900"
+    assert rows["BIClong"]["source"] == "[[muscles]] of model stronger"
+    assert rows["BICshort"]["source"] == "OpenSim arm26.osim (as the arm26 preset)"
+
+
+def test_report_tables_use_the_csv_columns(reproduction):
+    from armrecruit.analysis.comparison import TABLE2_COLUMNS
+    from armrecruit.report.content import _table
+    from armrecruit.study import SOLVER_COLUMNS
+
+    sections = {s.title: s for s in report_sections(reproduction)}
+    (table2,) = sections["Table 2 side by side"].tables
+    assert len(table2.columns) == len(TABLE2_COLUMNS)
+    assert len(table2.rows) == len(reproduction.table2)
+    first = reproduction.table2[0]
+    assert table2.rows[0] == tuple(format_cell(first[c]) for c in TABLE2_COLUMNS)
+    (solver,) = sections["Solver status"].tables
+    assert len(solver.columns) == len(SOLVER_COLUMNS)
+    with pytest.raises(ValueError, match="one header per column"):
+        _table([], SOLVER_COLUMNS, headers=("too", "few"))

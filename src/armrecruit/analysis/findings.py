@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from armrecruit.analysis.paper import PAPER_FINDINGS
-from armrecruit.analysis.recruitment import CaseRecruitment
+from armrecruit.analysis.recruitment import CaseRecruitment, time_average
 from armrecruit.analysis.sweep import LoadSweep
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -324,12 +324,14 @@ def _passive_biclong_early(cases: Sequence[CaseResult], builtin: bool) -> Findin
     force_p = np.asarray(with_p.optimization.muscle_force_n)[window, i]
     force_0 = np.asarray(without.optimization.muscle_force_n)[window, j]
     passive_n = np.asarray(with_p.capacity.passive_force_n)[window, i]
-    increase = float(np.mean(force_p - force_0))
+    # time averages (the frame mean for uniform sampling), as the summary's averages
+    increase = float(time_average(force_p - force_0, time_s[window]))
     later = (
         float(
-            np.mean(
+            time_average(
                 np.asarray(with_p.optimization.muscle_force_n)[~window, i]
-                - np.asarray(without.optimization.muscle_force_n)[~window, j]
+                - np.asarray(without.optimization.muscle_force_n)[~window, j],
+                time_s[~window],
             )
         )
         if (~window).any()
@@ -338,9 +340,11 @@ def _passive_biclong_early(cases: Sequence[CaseResult], builtin: bool) -> Findin
     ok = increase >= PASSIVE_INCREASE_MIN_N
     evidence = (
         f"0 kg BIClong, first {BICLONG_EARLY_WINDOW_S:g} s: mean force with passive "
-        f"{force_p.mean():.1f} N vs without {force_0.mean():.1f} N (increase "
+        f"{time_average(force_p, time_s[window]):.1f} N vs without "
+        f"{time_average(force_0, time_s[window]):.1f} N (increase "
         f"{increase:+.1f} N, threshold {PASSIVE_INCREASE_MIN_N:g} N; mean passive part "
-        f"{passive_n.mean():.1f} N); after {BICLONG_EARLY_WINDOW_S:g} s: {later:+.1f} N"
+        f"{time_average(passive_n, time_s[window]):.1f} N); "
+        f"after {BICLONG_EARLY_WINDOW_S:g} s: {later:+.1f} N"
     )
     return Finding(
         key, _STATEMENTS[key], ok, evidence, _note(ok, ("passive", "moment_arms"), builtin)

@@ -6,9 +6,10 @@ recruited
     The activation is at least ``activation_threshold`` (0.05) above the lower activation
     bound of the solve, continuously for at least ``min_duration_s`` (50 ms). The threshold
     sits well above the solver's tolerance (~1e-6) and the 0.01 floor of OpenSim 4.6, so an
-    idle muscle never counts; 50 ms (6 frames at 120 Hz) ignores one- or two-frame blips at
-    the ends of the motion, where accelerations from a spline are least reliable, while a
-    phase as short as the study's "first 0.2 s" is still resolved.
+    idle muscle never counts; 50 ms (6 interior frames at 120 Hz; 7 frames for a run that
+    includes the first or last frame, see below) ignores one- or two-frame blips at the
+    ends of the motion, where accelerations from a spline are least reliable, while a phase
+    as short as the study's "first 0.2 s" is still resolved.
 contributes
     The *total* force (active + passive) is at least ``force_threshold_f0`` (5 %) of the
     muscle's maximum isometric force for at least ``min_duration_s``. A muscle pulled
@@ -17,8 +18,17 @@ saturated
     The activation reaches ``full_activation`` (0.999) at some frame.
 
 Durations are measured as the time the frames stand for: each frame is weighted by half the
-interval to each neighbour (trapezoid weights), so the weights of all frames add up to the
-length of the motion and a run of ``k`` interior frames at 120 Hz lasts ``k / 120`` s.
+interval to each neighbour (trapezoid weights, :func:`frame_weights_s`), so the weights of
+all frames add up to the length of the motion and a run of ``k`` interior frames at 120 Hz
+lasts ``k / 120`` s. The first and last frames have only one neighbour and stand for half
+an interval: a run of ``k`` frames that starts at the first frame (or ends at the last)
+lasts ``(k - 0.5) / 120`` s, so at the ends 50 ms takes 7 frames (54.2 ms; 6 frames are
+45.8 ms), and a run over all ``n`` frames lasts the whole motion, ``(n - 1) / 120`` s.
+
+Averages over the motion (``avg_force_n``, and ``avg_activation`` of
+:func:`armrecruit.analysis.summary.summarize_cases`) are :func:`time_average`: the mean over
+the frames when they are uniformly spaced (the study's 121 frames at 120 Hz; its Table 2
+"Avg" is a mean over those frames), a time average when they are not.
 """
 
 from __future__ import annotations
@@ -42,10 +52,16 @@ __all__ = [
     "held_runs",
     "recruitment_of_case",
     "recruitment_table",
+    "time_average",
 ]
 
 # Durations are sums of frame intervals; a tolerance absorbs their rounding (6 x 1/120 s).
 _DURATION_TOLERANCE_S = 1e-9
+
+# Frame intervals within this fraction of each other count as uniform sampling: absorbs
+# the rounding of times printed with 8 decimals (0.00833333 s in OpenSim's arm26 .mot file
+# makes its 120 Hz intervals differ by 1.2e-6 of an interval).
+_UNIFORM_RTOL = 1e-5
 
 
 @dataclass(frozen=True)
@@ -114,6 +130,56 @@ def frame_weights_s(time_s: np.ndarray) -> np.ndarray:
     weights[:-1] += half
     weights[1:] += half
     return weights
+
+
+def time_average(values: np.ndarray, time_s: np.ndarray) -> np.ndarray:
+    """Average of sampled values over the motion, weighting each frame by its time.
+
+    Each frame stands for the time from halfway to its previous frame to halfway to its
+    next one, as in :func:`frame_weights_s`, and the first and last frames also for half an
+    interval beyond the ends (the same half interval as on their inner side), so every
+    frame of a uniformly sampled motion has the same weight. The result is therefore:
+
+    - uniform sampling (intervals equal within a relative 1e-5): exactly the mean over
+      the frames, ``values.mean(axis=0)``: the study's Table 2 "Avg" over its 121 frames;
+    - non-uniform sampling: the time average of the values held over each frame's time, so
+      densely sampled stretches do not count more than sparsely sampled ones.
+
+    The weights vary continuously with the frame times, so the two cases meet: a nearly
+    uniform motion gives nearly the frame mean. (Plain trapezoid weights, whose end frames
+    count half, would move even a uniform motion's averages away from the frame mean by
+    about ``(ends - mean) / n``.)
+
+    Parameters
+    ----------
+    values : ndarray, shape (n,) or (n, c)
+        Values per frame (rows).
+    time_s : ndarray, shape (n,)
+        Strictly increasing frame times, s.
+
+    Returns
+    -------
+    ndarray, shape () or (c,)
+        The average of each column; for one frame, its values.
+    """
+    values = np.asarray(values, dtype=float)
+    time_s = np.asarray(time_s, dtype=float)
+    if values.shape[:1] != time_s.shape:
+        raise InputError(
+            f"expected one row of values per frame time; found {values.shape[0]} rows for "
+            f"{time_s.size} times; fix: pass values of shape (n,) or (n, c) with n times"
+        )
+    if time_s.size == 0:
+        raise InputError("expected at least one frame; found none; fix: pass a motion")
+    if time_s.size < 2:
+        return values.mean(axis=0)
+    interval = np.diff(time_s)
+    if np.all(np.abs(interval - interval[0]) <= _UNIFORM_RTOL * abs(interval[0])):
+        return values.mean(axis=0)
+    weights = frame_weights_s(time_s)
+    weights[0] += 0.5 * interval[0]
+    weights[-1] += 0.5 * interval[-1]
+    return np.tensordot(weights, values, axes=(0, 0)) / weights.sum()
 
 
 def held_runs(
@@ -362,7 +428,7 @@ def recruitment_of_case(
         peak_activation_time_s=time_s[np.argmax(activation, axis=0)],
         peak_force_n=force_n.max(axis=0),
         peak_force_time_s=time_s[np.argmax(force_n, axis=0)],
-        avg_force_n=force_n.mean(axis=0),
+        avg_force_n=time_average(force_n, time_s),
         peak_passive_force_n=passive_n.max(axis=0),
         passive_share=share,
         time_s=time_s,

@@ -7,11 +7,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from armrecruit.analysis.recruitment import time_average
+
 if TYPE_CHECKING:  # pragma: no cover
     from armrecruit.pipeline import CaseResult
 
 __all__ = ["SUMMARY_COLUMNS", "summarize_cases"]
 
+#: Columns of :func:`summarize_cases` (the first columns of ``reproduce``'s summary.csv).
 SUMMARY_COLUMNS = (
     "muscle",
     "load_kg",
@@ -27,18 +30,28 @@ SUMMARY_COLUMNS = (
 def summarize_cases(cases: Sequence[CaseResult]) -> list[dict[str, Any]]:
     """One row per case and muscle.
 
-    ``avg_force_n`` and ``avg_activation`` are means over the frames (the study's "Avg";
-    frames are uniformly spaced, so this equals the time average), ``max_force_n`` and
-    ``max_activation`` maxima over the frames; ``infeasible_frames`` counts the frames of
-    the case that the muscles cannot hold (same for every muscle of the case).
+    Parameters
+    ----------
+    cases : sequence of CaseResult
+        Each with ``time_s``, ``load_kg``, ``passive`` and ``optimization``.
+
+    Returns
+    -------
+    list of dict
+        Keys :data:`SUMMARY_COLUMNS`, case by case, muscle by muscle. ``avg_force_n`` and
+        ``avg_activation`` are :func:`armrecruit.analysis.recruitment.time_average`: the
+        mean over the frames for uniformly spaced frames (the study's "Avg", a mean over
+        its 121 frames at 120 Hz), the time average otherwise. ``max_force_n`` and
+        ``max_activation`` are maxima over the frames; ``infeasible_frames`` counts the
+        frames of the case that the muscles cannot hold (same for every muscle of the case).
     """
     rows: list[dict[str, Any]] = []
     for case in cases:
         result = case.optimization
-        avg_force = result.muscle_force_n.mean(axis=0)
+        avg_force = time_average(result.muscle_force_n, case.time_s)
         max_force = result.muscle_force_n.max(axis=0)
         max_activation = result.activation.max(axis=0)
-        avg_activation = result.activation.mean(axis=0)
+        avg_activation = time_average(result.activation, case.time_s)
         infeasible = int(np.count_nonzero(~result.feasible))
         for i, muscle in enumerate(result.muscle_names):
             rows.append(

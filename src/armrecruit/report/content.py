@@ -14,8 +14,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from armrecruit.analysis.comparison import table2_agreement
+from armrecruit.analysis.comparison import TABLE2_COLUMNS, table2_agreement
+from armrecruit.analysis.hypotheses import SHOULDER_SUM_CASE_COLUMNS
 from armrecruit.analysis.paper import PAPER_CITATION, PAPER_TITLE
+from armrecruit.study import SOLVER_COLUMNS
 
 if TYPE_CHECKING:  # pragma: no cover
     from armrecruit.analysis.hypotheses import ShoulderSumHypothesis
@@ -64,6 +66,11 @@ def _table(
     caption: str = "",
     digits: int = 4,
 ) -> Table:
+    if headers is not None and len(headers) != len(columns):
+        raise ValueError(
+            f"expected one header per column; found {len(headers)} headers for columns "
+            f"{list(columns)}; fix: align the headers with the columns"
+        )
     return Table(
         columns=tuple(headers or columns),
         rows=tuple(tuple(format_cell(row.get(c), digits) for c in columns) for row in rows),
@@ -115,15 +122,34 @@ _GEOMETRY_SOURCES = {
 }
 
 
-def _muscle_source(parameters: Any) -> str:
-    """Where a muscle's parameters come from, by comparing with the published sets."""
-    from armrecruit.muscles.parameters import arm26_parameters, brachioradialis_parameters
+def _muscle_sources(model: Any, parameters: Sequence[Any]) -> list[str]:
+    """Where each muscle's parameters come from, judged from the models themselves.
 
-    if parameters == brachioradialis_parameters():
-        return "Holzbaur et al. (2005)"
-    if parameters in arm26_parameters():
-        return "OpenSim arm26.osim"
-    return "model file"
+    A muscle whose parameters are those of the same-named muscle of the ``arm26`` preset
+    (read through :func:`armrecruit.model.model.load_model`, i.e. OpenSim's arm26.osim) is
+    labelled so, the brachioradialis of
+    :func:`armrecruit.muscles.parameters.brachioradialis_parameters` by its citation; any
+    other muscle by the model's ``[[muscles]]`` table it was read from. Nothing here repeats
+    a parameter value.
+    """
+    from armrecruit.model.model import load_model
+    from armrecruit.muscles.muscle_set import muscle_set_from_model
+    from armrecruit.muscles.parameters import brachioradialis_parameters
+
+    arm26 = load_model("arm26")
+    published = {p.name: p for p in muscle_set_from_model(arm26).parameters}
+    given = {str(row["name"]) for row in model.muscle_table}
+    sources = []
+    for p in parameters:
+        if published.get(p.name) == p:
+            sources.append("OpenSim arm26.osim (as the arm26 preset)")
+        elif p == brachioradialis_parameters():
+            sources.append("Holzbaur et al. (2005)")
+        elif p.name in given:
+            sources.append(f"[[muscles]] of model {model.name}")
+        else:
+            sources.append(f"muscle set of model {model.name}")
+    return sources
 
 
 _CURVE_CONSTANTS = (
@@ -181,9 +207,9 @@ def _model_section(result: ReproductionResult) -> Section:
             "lopt_m": p.optimal_fiber_length_m,
             "lts_m": p.tendon_slack_length_m,
             "pennation_deg": math.degrees(p.pennation_at_optimal_rad),
-            "source": _muscle_source(p),
+            "source": source,
         }
-        for p in parameters
+        for p, source in zip(parameters, _muscle_sources(model, parameters), strict=True)
     ]
     geometry = dict(model.geometry_table or {})
     geometry_kind = str(geometry.get("kind", "default of the model"))
@@ -231,6 +257,7 @@ def _model_section(result: ReproductionResult) -> Section:
                     "pennation (deg)",
                     "source",
                 ),
+                caption=f"Muscle parameters as used: the muscle set of model {model.name}",
             ),
         ),
     )
@@ -256,18 +283,7 @@ def _findings_section(result: ReproductionResult) -> Section:
 def _table2_section(result: ReproductionResult) -> Section:
     rows = list(result.table2)
     agreement = table2_agreement(rows)
-    columns = (
-        "muscle",
-        "load_kg",
-        "paper_avg_force_n",
-        "ours_avg_force_n",
-        "avg_diff_n",
-        "avg_diff_pct",
-        "paper_max_force_n",
-        "ours_max_force_n",
-        "max_diff_n",
-        "max_diff_pct",
-    )
+    columns = TABLE2_COLUMNS
     headers = (
         "muscle",
         "load (kg)",
@@ -470,14 +486,7 @@ def _shoulder_sum_section(result: ReproductionResult) -> Section:
             ),
             _table(
                 hypothesis.case_rows(),
-                (
-                    "load_kg",
-                    "passive",
-                    "frames",
-                    "infeasible_frames",
-                    "first_infeasible_s",
-                    "max_deficit_n_m",
-                ),
+                SHOULDER_SUM_CASE_COLUMNS,
                 headers=(
                     "load (kg)",
                     "passive",
@@ -622,17 +631,7 @@ def _figures_section(result: ReproductionResult) -> Section:
 
 
 def _solver_section(result: ReproductionResult) -> Section:
-    columns = (
-        "experiment",
-        "load_kg",
-        "passive",
-        "frames",
-        "infeasible_frames",
-        "first_infeasible_s",
-        "max_reserve_n_m",
-        "max_residual_n_m",
-        "max_moment_deficit_n_m",
-    )
+    columns = SOLVER_COLUMNS
     rows = [
         row
         for row in result.solver_rows()

@@ -6,7 +6,7 @@ in degrees (the report edge). Figures follow the study's numbering where there i
 ========================  ==================================================================
 ``fig3_joint_angles``     joint angles over the motion (study Fig. 3)
 ``fig4_joint_moments``    joint moments per load, OpenSim's overlaid when given (Fig. 4)
-``fig5_forces_no_load``   forces without load and passive force, OpenSim's overlaid (Fig. 5)
+``fig5_forces_no_load``   forces, no load or passive force, OpenSim's when given (Fig. 5)
 ``fig6_passive``          forces without load, with vs without passive force (Fig. 6)
 ``fig7_8_loaded_forces``  forces at 2, 3, 5, 8 kg with passive force (Figs. 7-8)
 ``fig9_activations``      activations without load vs 5 kg (Fig. 9)
@@ -28,7 +28,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from armrecruit.io.storage import StorageTable
     from armrecruit.pipeline import AnalysisResult, CaseResult
     from armrecruit.study import ReproductionResult
 
@@ -36,7 +35,10 @@ __all__ = [
     "FIGURE_CAPTIONS",
     "MUSCLE_COLORS",
     "draw_all",
+    "figure_captions",
     "muscle_color",
+    "reference_force_columns",
+    "reference_moment_columns",
 ]
 
 #: A fixed colour per muscle, used by every figure (TRIlong purple as in the study's Fig. 6).
@@ -54,14 +56,8 @@ _COORDINATE_COLORS = ("#444444", "#e6550d")
 
 FIGURE_CAPTIONS: dict[str, str] = {
     "fig3_joint_angles": "Joint angles over the motion (study Fig. 3).",
-    "fig4_joint_moments": (
-        "Joint moments for each hand load (study Fig. 4); OpenSim's inverse dynamics "
-        "(no load) dashed when a reference was given."
-    ),
-    "fig5_forces_no_load": (
-        "Muscle forces without load and without passive force (study Fig. 5); OpenSim's "
-        "static optimization dashed when a reference was given."
-    ),
+    "fig4_joint_moments": "Joint moments for each hand load (study Fig. 4).",
+    "fig5_forces_no_load": ("Muscle forces without load and without passive force (study Fig. 5)."),
     "fig6_passive": (
         "Muscle forces without load: with passive force (dashed) and without (solid) "
         "(study Fig. 6)."
@@ -127,11 +123,80 @@ def _plot_forces(
     ax.grid(alpha=0.3)
 
 
-def _reference_column(table: StorageTable, name: str) -> np.ndarray | None:
-    for candidate in (name, f"{name}_moment", f"{name}_force"):
-        if candidate in table.labels:
-            return np.asarray(table.data[:, table.labels.index(candidate)])
-    return None
+def reference_moment_columns(result: ReproductionResult) -> dict[str, np.ndarray]:
+    """OpenSim's inverse-dynamics moments to overlay, per coordinate of the model.
+
+    Parameters
+    ----------
+    result : ReproductionResult
+
+    Returns
+    -------
+    dict of str to ndarray
+        Coordinate name to the reference file's ``<coordinate>_moment`` column (N m), for
+        the coordinates the file has; empty without a reference. No other column (a joint
+        angle, say) is ever used.
+    """
+    from armrecruit.study import reference_moment_labels
+
+    table = result.reference_moments
+    if table is None:
+        return {}
+    names = result.passive.kinematics.names
+    return {
+        name: np.asarray(table.data[:, table.labels.index(label)])
+        for name, label in zip(names, reference_moment_labels(names), strict=True)
+        if label in table.labels
+    }
+
+
+def reference_force_columns(result: ReproductionResult) -> dict[str, np.ndarray]:
+    """OpenSim's static-optimization forces to overlay, per muscle of the model.
+
+    Parameters
+    ----------
+    result : ReproductionResult
+
+    Returns
+    -------
+    dict of str to ndarray
+        Muscle name to the reference file's column of that exact name (N), for the muscles
+        the file has; empty without a reference.
+    """
+    table = result.reference_forces
+    if table is None:
+        return {}
+    return {
+        name: np.asarray(table.data[:, table.labels.index(name)])
+        for name in result.no_passive.cases[0].muscle_names
+        if name in table.labels
+    }
+
+
+def figure_captions(result: ReproductionResult) -> dict[str, str]:
+    """:data:`FIGURE_CAPTIONS`, with the OpenSim overlays named only where they are drawn.
+
+    Parameters
+    ----------
+    result : ReproductionResult
+
+    Returns
+    -------
+    dict of str to str
+        Figure id to caption.
+    """
+    captions = dict(FIGURE_CAPTIONS)
+    moments = reference_moment_columns(result)
+    if moments:
+        captions["fig4_joint_moments"] += (
+            " Dashed black: OpenSim's inverse dynamics (no load) for " + ", ".join(moments) + "."
+        )
+    forces = reference_force_columns(result)
+    if forces:
+        captions["fig5_forces_no_load"] += (
+            " Dashed: OpenSim's static optimization for " + ", ".join(forces) + "."
+        )
+    return captions
 
 
 def joint_angles_figure(result: ReproductionResult) -> Figure:
@@ -165,7 +230,8 @@ def joint_moments_figure(result: ReproductionResult) -> Figure:
     loads = analysis.loads_kg
     cmap = mpl.colormaps["viridis"]
     top = max(max(loads), 1e-9)
-    reference = result.reference_moments
+    table = result.reference_moments
+    reference = reference_moment_columns(result)
     for j, (ax, coordinate) in enumerate(zip(np.atleast_1d(axes), names, strict=True)):
         for case in analysis.cases:
             ax.plot(
@@ -174,10 +240,14 @@ def joint_moments_figure(result: ReproductionResult) -> Figure:
                 color=cmap(0.85 * case.load_kg / top),
                 label=f"ours, {case.load_kg:g} kg",
             )
-        if reference is not None:
-            column = _reference_column(reference, coordinate)
-            if column is not None:
-                ax.plot(reference.time_s, column, "k--", linewidth=1.4, label="OpenSim, 0 kg")
+        if table is not None and coordinate in reference:
+            ax.plot(
+                table.time_s,
+                reference[coordinate],
+                "k--",
+                linewidth=1.4,
+                label="OpenSim, 0 kg",
+            )
         ax.set_title(coordinate)
         ax.set_xlabel("time (s)")
         ax.set_ylabel("joint moment (N m)")
@@ -192,19 +262,17 @@ def forces_no_load_figure(result: ReproductionResult) -> Figure:
     fig = _figure(7.0, 4.2)
     ax = fig.add_subplot()
     _plot_forces(ax, case, label_suffix=" (ours)")
-    reference = result.reference_forces
-    if reference is not None:
-        for name in case.muscle_names:
-            column = _reference_column(reference, name)
-            if column is not None:
-                ax.plot(
-                    reference.time_s,
-                    column,
-                    "--",
-                    color=muscle_color(name, case.muscle_names),
-                    label=f"{name} (OpenSim)",
-                    linewidth=1.2,
-                )
+    table = result.reference_forces
+    for name, column in reference_force_columns(result).items():
+        if table is not None:
+            ax.plot(
+                table.time_s,
+                column,
+                "--",
+                color=muscle_color(name, case.muscle_names),
+                label=f"{name} (OpenSim)",
+                linewidth=1.2,
+            )
     ax.set_title(f"Muscle forces, {case.load_kg:g} kg, no passive force")
     ax.legend(fontsize=7, ncol=2)
     return fig

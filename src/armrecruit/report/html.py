@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from armrecruit.report.content import Section, Table, report_sections, report_title
-from armrecruit.report.figures import FIGURE_CAPTIONS
+from armrecruit.report.figures import figure_captions
 
 if TYPE_CHECKING:  # pragma: no cover
     from armrecruit.study import ReproductionResult
@@ -46,20 +46,24 @@ def _table_html(table: Table) -> str:
     return f"<table>{caption}<thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
 
 
-def _figure_html(key: str, path: Path) -> str:
+def _figure_html(key: str, path: Path, captions: Mapping[str, str]) -> str:
     data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
-    caption = html.escape(FIGURE_CAPTIONS.get(key, key))
+    caption = html.escape(captions.get(key, key))
     return (
         f'<figure id="{html.escape(key)}"><img alt="{caption}" '
         f'src="data:image/png;base64,{data}"><figcaption>{caption}</figcaption></figure>'
     )
 
 
-def _section_html(section: Section, figures: Mapping[str, Path]) -> str:
+def _section_html(
+    section: Section, figures: Mapping[str, Path], captions: Mapping[str, str]
+) -> str:
     parts = [f"<h2>{html.escape(section.title)}</h2>"]
     parts += [f"<p>{html.escape(text)}</p>" for text in section.paragraphs]
     parts += [_table_html(table) for table in section.tables]
-    parts += [_figure_html(key, figures[key]) for key in section.figures if key in figures]
+    parts += [
+        _figure_html(key, figures[key], captions) for key in section.figures if key in figures
+    ]
     return "\n".join(parts)
 
 
@@ -74,7 +78,8 @@ def render_html_report(result: ReproductionResult, figures: Mapping[str, Path]) 
         embedded. Missing ids are left out.
     """
     title = html.escape(report_title())
-    body = "\n".join(_section_html(s, figures) for s in report_sections(result))
+    captions = figure_captions(result)
+    body = "\n".join(_section_html(s, figures, captions) for s in report_sections(result))
     return (
         "<!DOCTYPE html>\n"
         f'<html lang="en"><head><meta charset="utf-8"><title>{title}</title>'

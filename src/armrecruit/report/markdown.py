@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from armrecruit.report.content import Section, Table, report_sections, report_title
-from armrecruit.report.figures import FIGURE_CAPTIONS
+from armrecruit.report.figures import figure_captions
 
 if TYPE_CHECKING:  # pragma: no cover
     from armrecruit.study import ReproductionResult
@@ -32,20 +32,21 @@ def markdown_table(table: Table) -> str:
     return "\n".join(lines)
 
 
-def _section_md(section: Section, figures: Mapping[str, str]) -> str:
+def _section_md(section: Section, figures: Mapping[str, str], captions: Mapping[str, str]) -> str:
     parts = [f"## {section.title}"]
     parts += list(section.paragraphs)
     parts += [markdown_table(table) for table in section.tables]
     for key in section.figures:
         if key in figures:
-            caption = FIGURE_CAPTIONS.get(key, key)
+            caption = captions.get(key, key)
             parts.append(f"![{caption}]({figures[key]})\n\n*{caption}*")
     return "\n\n".join(parts)
 
 
 def render_markdown_report(result: ReproductionResult, figures: Mapping[str, str]) -> str:
     """The report as Markdown; ``figures`` maps figure ids to relative links."""
-    body = "\n\n".join(_section_md(s, figures) for s in report_sections(result))
+    captions = figure_captions(result)
+    body = "\n\n".join(_section_md(s, figures, captions) for s in report_sections(result))
     return f"# {report_title()}\n\n{body}\n"
 
 
