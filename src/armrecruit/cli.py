@@ -157,7 +157,15 @@ def _build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument(
         "--motion", type=Path, help="motion file (default: built-in elbow flexion)"
     )
-    reproduce.add_argument("--angle-unit", choices=("deg", "rad"))
+    reproduce.add_argument(
+        "--angle-unit", choices=("deg", "rad"), help="unit of a file that does not state it"
+    )
+    reproduce.add_argument(
+        "--map",
+        action="append",
+        metavar="FILE_COLUMN=COORDINATE",
+        help="rename a motion column to a model coordinate (repeatable)",
+    )
     reproduce.add_argument(
         "--model", default="paper", help="paper, arm26 or a model .toml (default paper)"
     )
@@ -295,6 +303,7 @@ def _run_reproduce(args: argparse.Namespace) -> int:
         loads_kg=args.load_kg,
         lowpass_hz=args.lowpass_hz,
         angle_unit=args.angle_unit,
+        column_map=_column_map(args.map),
         reference_moments=args.reference_moments,
         reference_forces=args.reference_forces,
         out=args.out,

@@ -77,10 +77,20 @@ def load_motion(
     column_map : mapping, optional
         Renames file columns to model coordinates (``{"elbow": "r_elbow_flex"}``).
     """
-    if motion is None:
-        return default_trajectory()
-    if isinstance(motion, Trajectory):
-        return motion
+    if motion is None or isinstance(motion, Trajectory):
+        given = [
+            name
+            for name, value in (("angle_unit", angle_unit), ("column_map", column_map))
+            if value
+        ]
+        if given:
+            what = "the built-in motion" if motion is None else "an in-memory Trajectory"
+            raise InputError(
+                f"expected {given[0].replace('_', ' ')} only with a motion file; found it with "
+                f"{what}, which is already in radians with the model's column names; fix: "
+                "pass a motion file, or drop --angle-unit/--map"
+            )
+        return default_trajectory() if motion is None else motion
     if isinstance(motion, str | Path):
         return read_trajectory(motion, angle_unit=angle_unit, column_map=column_map)
     raise InputError(
@@ -94,13 +104,20 @@ def _resolve_model(model: str | Path | ArmModel) -> ArmModel:
 
 
 def _validate_loads(loads_kg: float | Iterable[float]) -> tuple[float, ...]:
-    loads = (float(loads_kg),) if isinstance(loads_kg, int | float) else tuple(map(float, loads_kg))
+    loads = (float(loads_kg),) if np.ndim(loads_kg) == 0 else tuple(map(float, loads_kg))  # type: ignore[arg-type]
     if not loads:
         raise InputError("expected at least one hand load; found none; fix: pass --load-kg 0")
     bad = [load for load in loads if not math.isfinite(load) or load < 0.0]
     if bad:
         raise InputError(
             f"expected hand loads >= 0 kg; found {bad[0]:g} kg; fix: pass non-negative loads"
+        )
+    labels = [f"{load:g}" for load in loads]  # the case folders are named load_{L:g}kg
+    repeated = sorted({label for label in labels if labels.count(label) > 1})
+    if repeated:
+        raise InputError(
+            f"expected distinct hand loads; found {repeated[0]} kg more than once (as %g); "
+            "fix: list each load once"
         )
     return loads
 
@@ -127,13 +144,16 @@ def prepare_kinematics(
             f"found no column {missing[0]!r} in {trajectory.source or 'the motion'} (columns: "
             f"{list(trajectory.names)}); fix: rename it with --map FILE_COLUMN={missing[0]}"
         )
-    columns = [trajectory.names.index(name) for name in model.coordinates]
-    selected = Trajectory(
-        time_s=trajectory.time_s,
-        angles_rad=trajectory.angles_rad[:, columns],
-        names=tuple(model.coordinates),
-        source=trajectory.source,
-    )
+    if trajectory.names == tuple(model.coordinates):
+        selected = trajectory  # already the model's columns, in order (and validated)
+    else:
+        columns = [trajectory.names.index(name) for name in model.coordinates]
+        selected = Trajectory(
+            time_s=trajectory.time_s,
+            angles_rad=trajectory.angles_rad[:, columns],
+            names=tuple(model.coordinates),
+            source=trajectory.source,
+        )
     from armrecruit.model.checks import warn_outside_ranges
 
     warn_outside_ranges(model, selected)

@@ -147,3 +147,108 @@ def test_angles_outside_range_warn_with_frames(
     assert main(["moments", str(motion), "--out", str(tmp_path / "o")]) == 0
     err = capsys.readouterr().err
     assert "warning" in err and "r_elbow_flex" in err and "frames 0" in err
+
+
+def _single_error_line(capsys: pytest.CaptureFixture[str]) -> str:
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if "warning" not in line]
+    assert len(lines) == 1 and lines[0].startswith("armrecruit: error: "), err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def test_a_folder_armrecruit_did_not_write_is_never_replaced(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    precious = tmp_path / "thesis"
+    precious.mkdir()
+    (precious / "chapter1.tex").write_text("keep me")
+    assert main(["moments", "--out", str(precious)]) == 2
+    assert "new folder" in _single_error_line(capsys)
+    assert [p.name for p in precious.iterdir()] == ["chapter1.tex"]
+    assert (precious / "chapter1.tex").read_text() == "keep me"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["thesis"]
+
+
+def test_an_empty_folder_is_used_and_marked(tmp_path: Path) -> None:
+    out = tmp_path / "empty"
+    out.mkdir()
+    assert main(["moments", "--out", str(out)]) == 0
+    assert (out / ".armrecruit-output").is_file()
+    assert (out / "load_0kg" / "joint_moments.sto").is_file()
+
+
+@pytest.mark.parametrize("target", [".", ".."])
+def test_the_working_folder_and_its_parents_are_refused(
+    target: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "data.mot").write_text("x")
+    monkeypatch.chdir(work)
+    assert main(["moments", "--out", target]) == 2
+    assert "working folder" in _single_error_line(capsys)
+    assert [p.name for p in work.iterdir()] == ["data.mot"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["work"]
+
+
+@pytest.mark.parametrize("loads", [["2", "2"], ["0.1", "0.1000001"]], ids=["same", "same-as-%g"])
+@pytest.mark.parametrize("command", ["moments", "analyze", "reproduce"])
+def test_duplicate_loads_are_bad_input(
+    command: str, loads: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    assert (
+        main(
+            [
+                command,
+                "--load-kg",
+                *loads,
+                "--out",
+                str(out),
+                *(["--quiet"] if command == "reproduce" else []),
+            ]
+        )
+        == 2
+    )
+    assert "distinct" in _single_error_line(capsys)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("option", [["--map", "elbow=r_elbow_flex"], ["--angle-unit", "deg"]])
+@pytest.mark.parametrize("command", ["moments", "analyze"])
+def test_file_options_without_a_file_are_bad_input(
+    command: str, option: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main([command, *option, "--out", str(tmp_path / "o")]) == 2
+    assert "motion file" in _single_error_line(capsys)
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["analyze", "--model", "gorilla"],
+        ["analyze", "--exponent", "1"],
+        ["analyze", "--min-activation", "2"],
+        ["analyze", "--reserves", "-1"],
+        ["analyze", "--load-kg", "-1"],
+        ["reproduce", "--model", "gorilla", "--quiet"],
+        ["reproduce", "--motion", "missing.mot", "--quiet"],
+        ["reproduce", "--lowpass-hz", "0", "--quiet"],
+        ["fit-geometry", "missing.osim"],
+    ],
+    ids=lambda argv: " ".join(argv),
+)
+def test_other_commands_reject_bad_input_in_one_line(
+    argv: list[str],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    out = ["--out", "out"]
+    assert main([*argv, *out]) == 2
+    _single_error_line(capsys)
+    assert not (tmp_path / "out").exists()
+    assert not any(p.name.startswith(".out") for p in tmp_path.iterdir())

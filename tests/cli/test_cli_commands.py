@@ -28,7 +28,7 @@ def test_inspect_reports_the_tutorial_motion(
 def test_moments_writes_one_folder_per_load(tmp_path: Path) -> None:
     out = tmp_path / "out"
     assert main(["moments", "--load-kg", "0", "2.5", "--out", str(out)]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["load_0kg", "load_2.5kg"]
+    assert sorted(p.name for p in out.iterdir()) == [".armrecruit-output", "load_0kg", "load_2.5kg"]
     kin = out / "load_0kg" / "kinematics.sto"
     assert _columns(kin) == (
         "r_shoulder_elev",
@@ -62,7 +62,8 @@ def test_rerun_replaces_the_output_folder(tmp_path: Path) -> None:
     out = tmp_path / "out"
     assert main(["moments", "--load-kg", "1", "--out", str(out)]) == 0
     assert main(["moments", "--load-kg", "2", "--out", str(out)]) == 0
-    assert [p.name for p in out.iterdir()] == ["load_2kg"]
+    assert sorted(p.name for p in out.iterdir()) == [".armrecruit-output", "load_2kg"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no staging left behind
 
 
 def test_analyze_writes_muscle_files_and_summary(tmp_path: Path) -> None:

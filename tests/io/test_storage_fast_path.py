@@ -41,11 +41,22 @@ def test_plain_block_equals_per_line_parse() -> None:
         ["0 1_000 2"],  # Python float reads it, loadtxt does not
         ["0 \u0661 2"],  # a non-ASCII digit
         ["0 1 2 # note"],  # '#' is no comment marker in a Storage file
+        ["0 1 2\x0b"],  # a control character (vertical tab)
+        ["0 1 2\x7f"],  # DEL, not printable
+        ["0 1\x00 2"],  # NUL
         ["", "  "],  # no data
     ],
 )
 def test_unusual_blocks_are_left_to_the_per_line_reader(rows: list[str]) -> None:
     assert storage._parse_plain_block(rows, 3) is None
+
+
+def test_only_printable_ascii_and_tabs_are_plain() -> None:
+    # one extra character in a 3-column row: a space or a tab keeps it a plain row; any other
+    # printable character makes a 4th cell (not plain either), a control character is refused
+    for char in map(chr, range(128)):
+        plain = storage._parse_plain_block([f"0\t1 {char} 2"], 3) is not None
+        assert plain == (char in " \t"), repr(char)
 
 
 def test_file_read_is_the_same_on_both_paths(tmp_path: Path, monkeypatch) -> None:

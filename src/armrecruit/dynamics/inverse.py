@@ -248,7 +248,38 @@ def _cos_sin(angle_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _tau_block(
     cf: ChainCoefficients, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, out: np.ndarray
 ) -> None:
-    """tau = M qdd + C + G for one block of frames, written into ``out`` (n, 2)."""
+    """tau = M qdd + C + G for one block of frames, written into ``out`` (n, 2).
+
+    numpy computes the half-angle tangents of :func:`_cos_sin`; a compiled loop
+    (:mod:`armrecruit.dynamics._kernels`, numba, imported on first use) does the rest with
+    the operations of :func:`_tau_block_numpy`, in the same order: the same values, bit for
+    bit, without the overhead of ~40 small array operations.
+    """
+    from armrecruit.dynamics._kernels import tau_from_half_tangents
+
+    tangent = np.tan(0.5 * np.ascontiguousarray(q.T))  # as in _cos_sin
+    tau_from_half_tangents(
+        tangent,
+        np.ascontiguousarray(qd),
+        np.ascontiguousarray(qdd),
+        cf.m11,
+        cf.m12,
+        float(cf.m22),
+        cf.g1s,
+        cf.g1c,
+        cf.g2,
+        out,
+    )
+
+
+def _tau_block_numpy(
+    cf: ChainCoefficients, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, out: np.ndarray
+) -> None:
+    """tau = M qdd + C + G for one block of frames, written into ``out`` (n, 2).
+
+    The numpy definition of the compiled :func:`_tau_block` (which must equal it bit for
+    bit, ``tests/dynamics/test_tau_kernel.py``).
+    """
     # both angles in one pass, as contiguous rows (q1 then q2)
     (c1, c), (s1, s) = _cos_sin(np.ascontiguousarray(q.T))
     cos2 = c * c - s * s
@@ -274,7 +305,7 @@ def _check_state(name: str, array: np.ndarray, n: int | None) -> np.ndarray:
             f"expected {name} of shape {want} (time on axis 0, shoulder then elbow), found "
             f"shape {array.shape}; fix: pass one column per model coordinate"
         )
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise InputError(
             f"expected finite {name}, found NaN or inf; fix: fill or drop the bad frames"
         )
@@ -388,13 +419,11 @@ def _moments(
             f"expected time_s (n,) and q_rad (n, k) with the same n, found {time_s.shape} and "
             f"{q.shape}; fix: build the kinematics with compute_kinematics"
         )
-    moment = forces(
-        model,
-        q[:, cols],
-        np.asarray(kinematics.qd_rad_s)[:, cols],
-        np.asarray(kinematics.qdd_rad_s2)[:, cols],
-        load_kg=load,
-    )
+    qd = np.asarray(kinematics.qd_rad_s)
+    qdd = np.asarray(kinematics.qdd_rad_s2)
+    if cols != list(range(q.shape[1])):  # else the columns are already the model's, in order
+        q, qd, qdd = q[:, cols], qd[:, cols], qdd[:, cols]
+    moment = forces(model, q, qd, qdd, load_kg=load)
     return JointMoments(
         time_s=time_s.copy(), moment_n_m=moment, names=model.coordinates, load_kg=load
     )

@@ -27,6 +27,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from armrecruit.optimization.static import StaticOptimizationResult
 
 __all__ = [
+    "OUTPUT_MARKER",
     "atomic_output_dir",
     "load_folder_name",
     "write_csv",
@@ -42,21 +43,52 @@ def load_folder_name(load_kg: float) -> str:
     return f"load_{load_kg:g}kg"
 
 
-@contextmanager
-def atomic_output_dir(destination: str | Path) -> Iterator[Path]:
-    """Yield a temporary folder that replaces ``destination`` only if the block succeeds.
+#: Every armrecruit output folder holds this file; only such a folder (or an empty one) is
+#: ever replaced by a new run, so ``--out`` can never delete a folder armrecruit did not write.
+OUTPUT_MARKER = ".armrecruit-output"
 
-    Raises
-    ------
-    InputError
-        When ``destination`` exists and is not a folder, or its parent cannot be created.
-    """
-    destination = Path(destination)
+
+def _check_destination(destination: Path) -> None:
+    """Refuse destinations that a run must not replace (see :func:`atomic_output_dir`)."""
     if destination.exists() and not destination.is_dir():
         raise InputError(
             f"expected an output folder; found a file at {destination}; "
             "fix: pass --out with a folder path"
         )
+    resolved = destination.resolve()
+    working = Path.cwd().resolve()
+    if resolved == working or resolved in working.parents or resolved.parent == resolved:
+        raise InputError(
+            f"expected a new or previous output folder for --out; found {destination}, which "
+            "is the working folder or one of its parents; fix: pass --out with a subfolder, "
+            "e.g. --out results"
+        )
+    previous_output = (destination / OUTPUT_MARKER).exists()
+    if destination.is_dir() and not previous_output and any(destination.iterdir()):
+        raise InputError(
+            f"expected an empty folder or a previous armrecruit output at {destination}; "
+            "found a folder with other files (armrecruit replaces its output folder "
+            "whole); fix: pass --out with a new folder"
+        )
+
+
+@contextmanager
+def atomic_output_dir(destination: str | Path) -> Iterator[Path]:
+    """Yield a temporary folder that replaces ``destination`` only if the block succeeds.
+
+    The folder is staged beside ``destination`` and renamed into place at the end, so a
+    failed run leaves nothing behind and a reader never sees half the files. An existing
+    ``destination`` is replaced only if it is empty or holds :data:`OUTPUT_MARKER` (it is a
+    previous armrecruit output); a folder of anything else is refused.
+
+    Raises
+    ------
+    InputError
+        When ``destination`` is a file, the working folder or one of its parents, a folder
+        of files armrecruit did not write, or its parent cannot be created.
+    """
+    destination = Path(destination)
+    _check_destination(destination)
     try:
         destination.parent.mkdir(parents=True, exist_ok=True)
     except OSError as error:
@@ -65,20 +97,31 @@ def atomic_output_dir(destination: str | Path) -> Iterator[Path]:
             "fix: pass --out in a writable folder"
         ) from None
     staging = Path(tempfile.mkdtemp(prefix=f".{destination.name}.", dir=destination.parent))
+    retired: Path | None = None
     try:
         yield staging
+        (staging / OUTPUT_MARKER).write_text(
+            "This folder was written by armrecruit; a new run with the same --out replaces it.\n",
+            encoding="utf-8",
+        )
         if destination.exists():
             retired = Path(
                 tempfile.mkdtemp(prefix=f".{destination.name}.old.", dir=destination.parent)
             )
             os.replace(destination, retired / destination.name)
-            os.replace(staging, destination)
-            shutil.rmtree(retired, ignore_errors=True)
+            try:
+                os.replace(staging, destination)
+            except OSError:
+                os.replace(retired / destination.name, destination)  # put the old one back
+                raise
         else:
             os.replace(staging, destination)
     finally:
         if staging.exists():
             shutil.rmtree(staging, ignore_errors=True)
+        # the old output is deleted only once something is back in its place
+        if retired is not None and destination.exists():
+            shutil.rmtree(retired, ignore_errors=True)
 
 
 def write_csv(path: str | Path, columns: Sequence[str], rows: Iterable[Mapping[str, Any]]) -> Path:

@@ -43,6 +43,8 @@ _KIND = "an OpenSim Storage file (.mot/.sto)"
 # A header field is "key=value" with a one-word key; other header lines are free text.
 _FIELD = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_.\-]*)\s*=(.*)$")
 _YES_NO = {"yes": True, "true": True, "no": False, "false": False}
+# The bytes of a plain data block: tab and printable ASCII (space to '~').
+_PLAIN_BYTES = b"\t" + bytes(range(0x20, 0x7F))
 
 
 @dataclass(frozen=True)
@@ -171,8 +173,13 @@ def _parse_plain_block(lines: list[str], n_columns: int) -> np.ndarray | None:
     ndarray, shape (n, n_columns), or None
     """
     joined = "".join(lines)
-    # printable ASCII and tabs only (str.isprintable is C speed; a regex is 10x slower)
-    if not (joined.isascii() and joined.replace("\t", " ").isprintable() and joined.strip()):
+    # printable ASCII and tabs only: deleting those bytes must leave nothing (C speed; the
+    # same test as replace("\t", " ").isprintable() on ASCII text, at a quarter the cost)
+    if not (
+        joined.isascii()
+        and not joined.encode("ascii").translate(None, _PLAIN_BYTES)
+        and joined.strip()
+    ):
         return None
     try:
         values = np.loadtxt(lines, dtype=np.float64, comments=None, ndmin=2)

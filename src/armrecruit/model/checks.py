@@ -8,6 +8,7 @@ import numpy as np
 
 from armrecruit.errors import RangeWarning
 from armrecruit.io.trajectory import Trajectory
+from armrecruit.model._identity_cache import IdentityCache
 from armrecruit.model.model import ArmModel
 
 __all__ = ["frames_outside_ranges", "warn_outside_ranges"]
@@ -43,14 +44,57 @@ def frames_outside_ranges(model: ArmModel, trajectory: Trajectory) -> dict[str, 
     return outside
 
 
+_Ranges = tuple[np.ndarray, np.ndarray, tuple[tuple[float, float], ...]]
+# per model object: the joints' bounds as (k,) rows and in degrees (models are immutable)
+_RANGES: IdentityCache[_Ranges] = IdentityCache()
+
+
+def _model_ranges(model: ArmModel) -> _Ranges:
+    """Lower and upper bounds (k,) in rad, and ``(low, high)`` in degrees, per joint."""
+
+    def build() -> _Ranges:
+        low = np.array([joint.range_rad[0] for joint in model.joints], dtype=np.float64)
+        high = np.array([joint.range_rad[1] for joint in model.joints], dtype=np.float64)
+        low.setflags(write=False)
+        high.setflags(write=False)
+        degrees = tuple(
+            (float(low_deg), float(high_deg))
+            for low_deg, high_deg in (np.rad2deg(joint.range_rad) for joint in model.joints)
+        )
+        return low, high, degrees
+
+    return _RANGES.get(model, None, build)
+
+
 def warn_outside_ranges(model: ArmModel, trajectory: Trajectory) -> None:
-    """Issue one :class:`RangeWarning` per coordinate that leaves its range, naming frames."""
-    outside = frames_outside_ranges(model, trajectory)
-    for joint in model.joints:
-        frames = outside.get(joint.coordinate)
-        if frames is None:
+    """Issue one :class:`RangeWarning` per coordinate that leaves its range, naming frames.
+
+    Parameters
+    ----------
+    model : ArmModel
+    trajectory : Trajectory
+        Must hold a column per model coordinate, in radians.
+
+    Warns
+    -----
+    RangeWarning
+        For each coordinate with frames outside ``joint.range_rad`` (the frames of
+        :func:`frames_outside_ranges`), in the model's joint order.
+    """
+    low_rad, high_rad, degrees = _model_ranges(model)
+    columns = [trajectory.names.index(joint.coordinate) for joint in model.joints]
+    angles_rad = trajectory.angles_rad
+    if columns != list(range(angles_rad.shape[1])):
+        angles_rad = angles_rad[:, columns]
+    # the comparisons of frames_outside_ranges, all joints at once
+    outside = (angles_rad < low_rad) | (angles_rad > high_rad)
+    if not outside.any():
+        return
+    for index, joint in enumerate(model.joints):
+        frames = np.flatnonzero(outside[:, index])
+        if not frames.size:
             continue
-        low_deg, high_deg = np.rad2deg(joint.range_rad)
+        low_deg, high_deg = degrees[index]
         warnings.warn(
             f"{joint.coordinate} leaves the range {low_deg:g}..{high_deg:g} deg of model "
             f"{model.name!r} at frames {_frame_list(frames)}; results there extrapolate the "

@@ -166,15 +166,22 @@ class Arm26SurrogateGeometry:
     def _range_with_slack(self) -> tuple[np.ndarray, np.ndarray]:
         return self.q_min_rad - _RANGE_SLACK_RAD, self.q_max_rad + _RANGE_SLACK_RAD
 
+    @cached_property
+    def _ranges_deg(self) -> tuple[list[float], list[float]]:
+        """The fitted ranges in degrees, rounded to 0.1, for the clipping warning."""
+        return (
+            np.degrees(self.q_min_rad).round(1).tolist(),
+            np.degrees(self.q_max_rad).round(1).tolist(),
+        )
+
     def _clip(self, q: np.ndarray) -> np.ndarray:
         low, high = self._range_with_slack
-        outside = np.any((q < low) | (q > high), axis=1)
+        outside = ((q < low) | (q > high)).any(axis=1)
         if outside.any():
             frames = np.flatnonzero(outside)
             named = ", ".join(str(i) for i in frames[:_N_FRAMES_NAMED])
             more = ", ..." if frames.size > _N_FRAMES_NAMED else ""
-            low = np.degrees(self.q_min_rad).round(1).tolist()
-            high = np.degrees(self.q_max_rad).round(1).tolist()
+            low, high = self._ranges_deg
             warnings.warn(
                 f"expected angles within the fitted ranges {low}..{high} deg, found "
                 f"{frames.size} frames outside (frames {named}{more}); they are clipped to "

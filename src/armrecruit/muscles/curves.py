@@ -51,6 +51,7 @@ References
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -164,6 +165,21 @@ def _eccentric_velocity(fv: np.ndarray, af: float, flen: float) -> np.ndarray:
     return (fv - 1.0) * (flen - 1.0) / ((2.0 + 2.0 / af) * (flen - fv))
 
 
+def _extrapolation_constants(
+    af: Any, flen: Any, fv_linear_extrap_threshold: Any
+) -> tuple[Any, Any, Any]:
+    """Where :func:`force_velocity` turns linear: ``fV``, ``v`` and ``d(v)/d(fV)`` there.
+
+    The constants may be floats or arrays (one per muscle); the arithmetic is that of
+    :func:`force_velocity` (which calls this), shared with its compiled twin.
+    """
+    fv_threshold = fv_linear_extrap_threshold * flen
+    velocity_threshold = _eccentric_velocity(np.asarray(fv_threshold), af, flen)
+    # slope d(v)/d(fV) of the eccentric branch at the threshold
+    slope_threshold = (flen - 1.0) ** 2 / ((2.0 + 2.0 / af) * (flen - fv_threshold) ** 2)
+    return fv_threshold, velocity_threshold, slope_threshold
+
+
 def force_velocity(
     normalized_fiber_velocity: ArrayLike,
     *,
@@ -211,10 +227,9 @@ def force_velocity(
     and ``calcfvInv``.
     """
     velocity = np.asarray(normalized_fiber_velocity, dtype=float)
-    fv_threshold = fv_linear_extrap_threshold * flen
-    velocity_threshold = _eccentric_velocity(np.asarray(fv_threshold), af, flen)
-    # slope d(v)/d(fV) of the eccentric branch at the threshold
-    slope_threshold = (flen - 1.0) ** 2 / ((2.0 + 2.0 / af) * (flen - fv_threshold) ** 2)
+    fv_threshold, velocity_threshold, slope_threshold = _extrapolation_constants(
+        af, flen, fv_linear_extrap_threshold
+    )
 
     # np.clip(v, low, high) is np.minimum(np.maximum(v, low), high), at half the overhead
     shortening = np.minimum(np.maximum(velocity, -1.0), 0.0)

@@ -32,11 +32,17 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from armrecruit.errors import InputError
-from armrecruit.muscles.curves import active_force_length, force_velocity, passive_force_length
+from armrecruit.muscles.curves import (
+    _extrapolation_constants,
+    active_force_length,
+    force_velocity,
+    passive_force_length,
+)
 from armrecruit.muscles.geometry import GeometryState
 from armrecruit.muscles.parameters import ThelenParameters
 
@@ -229,6 +235,34 @@ def muscle_capacity(
     )
 
 
+@lru_cache(maxsize=64)
+def _scalar_extrapolation(
+    af: float, flen: float, fv_linear_extrap_threshold: float
+) -> tuple[float, float, float]:
+    """:func:`~armrecruit.muscles.curves._extrapolation_constants` of shared constants."""
+    fv_threshold, velocity_threshold, slope_threshold = _extrapolation_constants(
+        af, flen, fv_linear_extrap_threshold
+    )
+    return float(fv_threshold), float(velocity_threshold), float(slope_threshold)
+
+
+def _force_velocity(velocity: np.ndarray, columns: _MuscleColumns) -> np.ndarray:
+    """``force_velocity(velocity, af=..., flen=..., ...)`` with the muscles' constants.
+
+    When every muscle shares the curve constants (the presets), a compiled loop
+    (:mod:`armrecruit.muscles._kernels`, numba) computes the same values, bit for bit.
+    """
+    af, flen, threshold = columns.af, columns.flen, columns.fv_linear_extrap_threshold
+    if not (isinstance(af, float) and isinstance(flen, float) and isinstance(threshold, float)):
+        return force_velocity(velocity, af=af, flen=flen, fv_linear_extrap_threshold=threshold)
+    from armrecruit.muscles._kernels import force_velocity_scalar  # numba: on first use
+
+    velocity = np.ascontiguousarray(velocity, dtype=np.float64)
+    out = np.empty_like(velocity)
+    force_velocity_scalar(velocity, af, flen, *_scalar_extrapolation(af, flen, threshold), out)
+    return out
+
+
 def _columns_capacity(
     columns: _MuscleColumns,
     state: GeometryState,
@@ -285,12 +319,7 @@ def _columns_capacity(
         normalized_velocity = fiber_velocity_m_s / columns.vmax_m_s
         # all muscles at once: the curve constants are (m,) rows broadcast over the frames
         f_l = active_force_length(normalized_length, kshape_active=columns.kshape_active)
-        f_v = force_velocity(
-            normalized_velocity,
-            af=columns.af,
-            flen=columns.flen,
-            fv_linear_extrap_threshold=columns.fv_linear_extrap_threshold,
-        )
+        f_v = _force_velocity(normalized_velocity, columns)
         active_force_n = np.where(at_floor, 0.0, max_force_n * f_l * f_v * cos_pennation)
         if passive:
             f_p = passive_force_length(
