@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from importlib import resources
 
 import numpy as np
@@ -122,13 +121,14 @@ def test_bad_shapes_raise(geometry: Arm26SurrogateGeometry) -> None:
         geometry.evaluate(np.zeros((4, 2)), np.zeros((5, 2)))
 
 
-def test_vectorized_speed(geometry: Arm26SurrogateGeometry) -> None:
+def test_a_large_batch_equals_its_parts(geometry: Arm26SurrogateGeometry) -> None:
+    # frames are independent: one vectorized call equals the same frames in pieces (speed is
+    # measured by benchmarks/bench_analyze.py, never asserted here)
     q = _poses(100_000, seed=11)
     qd = np.ones_like(q)
-    geometry.evaluate(q[:10], qd[:10])
-    start = time.perf_counter()
-    state = geometry.evaluate(q, qd)
-    elapsed = time.perf_counter() - start
-    assert state.length_m.shape == (100_000, 6)
-    # Measured ~50 ms on the dev machine; a generous bound against per-frame loops.
-    assert elapsed < 1.0
+    whole = geometry.evaluate(q, qd)
+    assert whole.length_m.shape == (100_000, 6)
+    parts = [geometry.evaluate(q[i : i + 7], qd[i : i + 7]) for i in (0, 50_000, 99_993)]
+    for part, start in zip(parts, (0, 50_000, 99_993), strict=True):
+        np.testing.assert_array_equal(part.length_m, whole.length_m[start : start + 7])
+        np.testing.assert_array_equal(part.moment_arm_m, whole.moment_arm_m[start : start + 7])

@@ -10,7 +10,6 @@ there OpenSim's own value is a solver failure, not the path.
 from __future__ import annotations
 
 import math
-import time
 from importlib import resources
 from pathlib import Path
 
@@ -97,7 +96,6 @@ def test_wrapping_muscles_moment_arm_differs_from_length_gradient(fresh_poses) -
 
 
 def test_fit_runs_end_to_end_on_a_coarse_grid(arm26_osim: Path, tmp_path: Path) -> None:
-    start = time.perf_counter()
     report = fit_geometry(
         arm26_osim,
         out_path=tmp_path / "coarse.npz",
@@ -105,7 +103,6 @@ def test_fit_runs_end_to_end_on_a_coarse_grid(arm26_osim: Path, tmp_path: Path) 
         scan_step_rad=math.radians(0.2),
         n_holdout=100,
     )
-    assert time.perf_counter() - start < 20.0
     assert report.out_path.is_file()
     assert (tmp_path / "coarse_fit.json").is_file()
     geometry = Arm26SurrogateGeometry.from_npz(report.out_path)

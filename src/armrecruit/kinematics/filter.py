@@ -94,7 +94,7 @@ def uniform_sample_rate_hz(time_s: np.ndarray) -> float:
             f"expected uniform sampling for the low-pass filter (steps {median_dt_s:.6g} s "
             f"within {tolerance_s:.2g} s); found a step of {time_s[i + 1] - time_s[i]:.6g} s "
             f"from t = {time_s[i]:.6g} s to {time_s[i + 1]:.6g} s ({bad.size} such step(s)); "
-            "fix: resample the trajectory uniformly or run without --lowpass"
+            "fix: resample the trajectory uniformly or run without --lowpass-hz"
         )
     return (time_s.size - 1) / duration_s
 
@@ -160,13 +160,13 @@ def _check_filter_input(values: np.ndarray, sample_rate_hz: float, cutoff_hz: fl
         raise InputError(
             f"expected a low-pass cutoff between 0 and the Nyquist frequency {nyquist_hz:g} Hz "
             f"(half of {sample_rate_hz:g} Hz); found {cutoff_hz!r} Hz; fix: pass a cutoff such "
-            "as --lowpass 6"
+            "as --lowpass-hz 6"
         )
     if values.ndim not in (1, 2) or values.shape[0] < MIN_FILTER_FRAMES:
         raise InputError(
             f"expected at least {MIN_FILTER_FRAMES} frames (time on axis 0) to low-pass "
             f"filter; found shape {values.shape}; fix: give a longer trajectory or run "
-            "without --lowpass"
+            "without --lowpass-hz"
         )
     if not np.all(np.isfinite(values)):
         raise InputError(

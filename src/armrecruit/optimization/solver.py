@@ -178,7 +178,8 @@ def _check_options(
         )
     if gain is not None and not (np.isfinite(gain) and gain > 0.0):
         raise InputError(
-            f"expected a positive finite reserve gain, found {gain}; fix: pass None for none"
+            f"expected a positive finite reserve gain, found {gain}; "
+            "fix: pass a gain > 0, or no reserves"
         )
     if not (np.isfinite(feasibility_tol) and feasibility_tol >= 0.0):
         raise InputError(

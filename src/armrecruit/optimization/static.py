@@ -154,7 +154,8 @@ def solve_static_optimization(
         )
     if reserves_n_m is not None and not reserves_n_m > 0.0:
         raise InputError(
-            f"expected a positive reserve torque, found {reserves_n_m}; fix: pass None for none"
+            f"expected a positive reserve torque, found {reserves_n_m}; "
+            "fix: pass --reserves with a torque > 0 N m, or leave it out"
         )
     lo = float(min_activation)
     hi = float(max_activation)
