@@ -155,23 +155,31 @@ def analyze(recording: Recording, *, settings: AnalysisSettings | None = None) -
         named ``"mean"`` in a multichannel recording.
     """
     settings = settings if settings is not None else AnalysisSettings()
-    spectrum = welch_psd(recording, settings=settings.welch,
-                         reject_ptp_uv=settings.reject_ptp_uv)
+    spectrum = welch_psd(recording, settings=settings.welch, reject_ptp_uv=settings.reject_ptp_uv)
     if spectrum.psd_uv2_per_hz.shape[0] > 1:
         if MEAN_CHANNEL in spectrum.channel_names:
             raise input_error(
-                f"a channel of {recording.source or 'the recording'} is named "
-                f"{MEAN_CHANNEL!r}", expected="channel names other than the averaged row's",
-                found=repr(MEAN_CHANNEL), fix="rename that channel")
+                f"a channel of {recording.source or 'the recording'} is named {MEAN_CHANNEL!r}",
+                expected="channel names other than the averaged row's",
+                found=repr(MEAN_CHANNEL),
+                fix="rename that channel",
+            )
         mean = average_channels(spectrum)
         spectrum = Spectrum(
             spectrum.freqs_hz,
             np.vstack([spectrum.psd_uv2_per_hz, mean.psd_uv2_per_hz]),
             (*spectrum.channel_names, MEAN_CHANNEL),
-            spectrum.n_windows_kept, spectrum.n_windows_dropped, spectrum.settings,
-            spectrum.reject_ptp_uv)
-    powers = band_powers(spectrum, bands=settings.bands,
-                         total_range_hz=settings.total_range_hz, method=settings.integration)
+            spectrum.n_windows_kept,
+            spectrum.n_windows_dropped,
+            spectrum.settings,
+            spectrum.reject_ptp_uv,
+        )
+    powers = band_powers(
+        spectrum,
+        bands=settings.bands,
+        total_range_hz=settings.total_range_hz,
+        method=settings.integration,
+    )
     ratios = alpha_theta_ratio(powers)
     alpha = settings.bands[powers.column("alpha")]
     peak = peak_frequency(spectrum, band=alpha)
@@ -226,13 +234,18 @@ def compare(pre: Analysis, post: Analysis) -> Comparison:
     if pre.channel_names != post.channel_names:
         raise input_error(
             "pre and post recordings have different channels",
-            expected=", ".join(pre.channel_names), found=", ".join(post.channel_names),
-            fix="select the same channels in both with --channels")
+            expected=", ".join(pre.channel_names),
+            found=", ".join(post.channel_names),
+            fix="select the same channels in both with --channels",
+        )
     pre_m, post_m = pre.measures(), post.measures()
     if list(pre_m) != list(post_m):
-        raise input_error("pre and post analyses use different bands",
-                          expected=", ".join(pre.powers.band_names),
-                          found=", ".join(post.powers.band_names), fix="use the same bands")
+        raise input_error(
+            "pre and post analyses use different bands",
+            expected=", ".join(pre.powers.band_names),
+            found=", ".join(post.powers.band_names),
+            fix="use the same bands",
+        )
     names = tuple(pre_m)
     pre_values = np.column_stack([pre_m[n] for n in names])
     post_values = np.column_stack([post_m[n] for n in names])
@@ -240,8 +253,7 @@ def compare(pre: Analysis, post: Analysis) -> Comparison:
     with np.errstate(invalid="ignore", divide="ignore"):
         percent = np.where(pre_values != 0, 100.0 * change / pre_values, np.nan)
     percent[:, [n.startswith("log10_") for n in names]] = np.nan
-    return Comparison(pre.channel_names, names, pre_values, post_values, change, percent,
-                      pre, post)
+    return Comparison(pre.channel_names, names, pre_values, post_values, change, percent, pre, post)
 
 
 @dataclass(frozen=True)
@@ -326,18 +338,24 @@ def paired_statistics(
     """
     comparisons = tuple(comparisons)
     if len(comparisons) < 2 or len(subjects) != len(comparisons):
-        raise input_error("too few subjects for paired statistics",
-                          expected="at least two subject pairs",
-                          found=f"{len(comparisons)}", fix="list more pairs")
+        raise input_error(
+            "too few subjects for paired statistics",
+            expected="at least two subject pairs",
+            found=f"{len(comparisons)}",
+            fix="list more pairs",
+        )
     first = comparisons[0]
     for subject, comparison in zip(subjects, comparisons, strict=True):
         if (comparison.channel_names, comparison.measure_names) != (
-                first.channel_names, first.measure_names):
+            first.channel_names,
+            first.measure_names,
+        ):
             raise input_error(
                 f"subject {subject!r} has different channels",
                 expected=", ".join(first.channel_names),
                 found=", ".join(comparison.channel_names),
-                fix="select common channels with --channels")
+                fix="select common channels with --channels",
+            )
     pre = np.stack([c.pre for c in comparisons])
     post = np.stack([c.post for c in comparisons])
     change = post - pre
@@ -352,7 +370,15 @@ def paired_statistics(
         statistic[testable] = result.statistic
         p_value[testable] = result.pvalue
     return GroupStatistics(
-        tuple(subjects), first.channel_names, first.measure_names, len(comparisons),
-        np.median(pre, axis=0), np.median(post, axis=0), np.median(change, axis=0),
-        statistic, p_value, rank_biserial(change), comparisons)
-
+        tuple(subjects),
+        first.channel_names,
+        first.measure_names,
+        len(comparisons),
+        np.median(pre, axis=0),
+        np.median(post, axis=0),
+        np.median(change, axis=0),
+        statistic,
+        p_value,
+        rank_biserial(change),
+        comparisons,
+    )

@@ -71,8 +71,11 @@ class Band:
     def __post_init__(self) -> None:
         if not (0 <= self.low_hz < self.high_hz and np.isfinite(self.high_hz)):
             raise input_error(
-                f"invalid band {self.name!r}", expected="0 <= low_hz < high_hz",
-                found=f"{self.low_hz!r}-{self.high_hz!r} Hz", fix="give edges in Hz, low first")
+                f"invalid band {self.name!r}",
+                expected="0 <= low_hz < high_hz",
+                found=f"{self.low_hz!r}-{self.high_hz!r} Hz",
+                fix="give edges in Hz, low first",
+            )
 
 
 DEFAULT_BANDS: tuple[Band, ...] = (
@@ -121,8 +124,11 @@ class BandPowers:
         """Column index of ``band_name``; InputError if absent."""
         if band_name not in self.band_names:
             raise input_error(
-                f"band {band_name!r} not defined", expected=f"one of {', '.join(self.band_names)}",
-                found=repr(band_name), fix="define it, e.g. --band alpha:8:12")
+                f"band {band_name!r} not defined",
+                expected=f"one of {', '.join(self.band_names)}",
+                found=repr(band_name),
+                fix="define it, e.g. --band alpha:8:12",
+            )
         return self.band_names.index(band_name)
 
 
@@ -165,8 +171,9 @@ def band_mask(freqs_hz: np.ndarray, low_hz: float, high_hz: float) -> np.ndarray
     return (freqs_hz >= low_hz - tol) & (freqs_hz <= high_hz + tol)
 
 
-def _band_bins(freqs_hz: np.ndarray, low_hz: float, high_hz: float, min_bins: int,
-               what: str) -> np.ndarray:
+def _band_bins(
+    freqs_hz: np.ndarray, low_hz: float, high_hz: float, min_bins: int, what: str
+) -> np.ndarray:
     mask = band_mask(freqs_hz, low_hz, high_hz)
     if mask.sum() < min_bins:
         step = freqs_hz[1] - freqs_hz[0]
@@ -210,8 +217,12 @@ def integrate_band(
         Fewer than two bins (three for Simpson) in the band, or an unknown method.
     """
     if method not in ("trapezoid", "simpson"):
-        raise input_error("unknown integration method", expected="'trapezoid' or 'simpson'",
-                          found=repr(method), fix="use one of these")
+        raise input_error(
+            "unknown integration method",
+            expected="'trapezoid' or 'simpson'",
+            found=repr(method),
+            fix="use one of these",
+        )
     mask = _band_bins(freqs_hz, low_hz, high_hz, 2 if method == "trapezoid" else 3, "band")
     f, p = freqs_hz[mask], psd_uv2_per_hz[..., mask]
     if method == "trapezoid":
@@ -340,18 +351,30 @@ def band_powers(
     bands = tuple(bands)
     names = [band.name for band in bands]
     if not bands or len(set(names)) != len(names):
-        raise input_error("invalid bands", expected="at least one band, unique names",
-                          found=", ".join(names) or "none", fix="name each band once")
+        raise input_error(
+            "invalid bands",
+            expected="at least one band, unique names",
+            found=", ".join(names) or "none",
+            fix="name each band once",
+        )
     freqs, psd = spectrum.freqs_hz, spectrum.psd_uv2_per_hz
     absolute = np.column_stack(
-        [integrate_band(freqs, psd, b.low_hz, b.high_hz, method=method) for b in bands])
-    medians = np.column_stack(
-        [median_frequency(freqs, psd, b.low_hz, b.high_hz) for b in bands])
+        [integrate_band(freqs, psd, b.low_hz, b.high_hz, method=method) for b in bands]
+    )
+    medians = np.column_stack([median_frequency(freqs, psd, b.low_hz, b.high_hz) for b in bands])
     total = integrate_band(freqs, psd, *total_range_hz, method=method)
     with np.errstate(invalid="ignore", divide="ignore"):
         relative = absolute / total[:, np.newaxis]
-    return BandPowers(spectrum.channel_names, bands, absolute, relative, medians, total,
-                      (float(total_range_hz[0]), float(total_range_hz[1])), method)
+    return BandPowers(
+        spectrum.channel_names,
+        bands,
+        absolute,
+        relative,
+        medians,
+        total,
+        (float(total_range_hz[0]), float(total_range_hz[1])),
+        method,
+    )
 
 
 def alpha_theta_ratio(

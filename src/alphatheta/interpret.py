@@ -29,15 +29,21 @@ def _ratio_sentence(channel: str, pre: float, post: float, percent: float) -> st
     if not np.isfinite(percent):
         return f"The alpha/theta ratio {where} could not be compared (no theta power)."
     if abs(percent) < SMALL_CHANGE_PERCENT:
-        return (f"The alpha/theta ratio {where} changed little ({pre:.3g} to {post:.3g}, "
-                f"{percent:+.1f} %).")
+        return (
+            f"The alpha/theta ratio {where} changed little ({pre:.3g} to {post:.3g}, "
+            f"{percent:+.1f} %)."
+        )
     if percent < 0:
-        return (f"The alpha/theta ratio {where} fell {abs(percent):.0f} % ({pre:.3g} to "
-                f"{post:.3g}): the spectrum shifted toward theta, which the literature "
-                "associates with drowsiness.")
-    return (f"The alpha/theta ratio {where} rose {percent:.0f} % ({pre:.3g} to {post:.3g}): "
-            "the spectrum shifted toward alpha, which the literature associates with "
-            "relaxed wakefulness.")
+        return (
+            f"The alpha/theta ratio {where} fell {abs(percent):.0f} % ({pre:.3g} to "
+            f"{post:.3g}): the spectrum shifted toward theta, which the literature "
+            "associates with drowsiness."
+        )
+    return (
+        f"The alpha/theta ratio {where} rose {percent:.0f} % ({pre:.3g} to {post:.3g}): "
+        "the spectrum shifted toward alpha, which the literature associates with "
+        "relaxed wakefulness."
+    )
 
 
 def _median_sentence(channel: str, band: str, pre: float, post: float) -> str:
@@ -46,11 +52,12 @@ def _median_sentence(channel: str, band: str, pre: float, post: float) -> str:
     if not np.isfinite(shift):
         return f"The {band} median frequency {where} could not be compared."
     if abs(shift) < SMALL_SHIFT_HZ:
-        return (f"The {band} median frequency {where} changed little ({pre:.2f} to "
-                f"{post:.2f} Hz).")
+        return f"The {band} median frequency {where} changed little ({pre:.2f} to {post:.2f} Hz)."
     direction = "slower" if shift < 0 else "faster"
-    return (f"The {band} median frequency {where} moved from {pre:.2f} to {post:.2f} Hz "
-            f"({shift:+.2f} Hz): {band} activity within its band became {direction}.")
+    return (
+        f"The {band} median frequency {where} moved from {pre:.2f} to {post:.2f} Hz "
+        f"({shift:+.2f} Hz): {band} activity within its band became {direction}."
+    )
 
 
 def describe_comparison(comparison: Comparison) -> list[str]:
@@ -66,20 +73,25 @@ def describe_comparison(comparison: Comparison) -> list[str]:
         For each row (the channel average first), one sentence on the ratio and one per
         band among theta and alpha on its median frequency.
     """
-    order = sorted(range(len(comparison.channel_names)),
-                   key=lambda i: comparison.channel_names[i] != "mean")
+    order = sorted(
+        range(len(comparison.channel_names)), key=lambda i: comparison.channel_names[i] != "mean"
+    )
     sentences = []
     for i in order:
         ch = comparison.channel_names[i]
         j = comparison.measure_names.index("alpha_theta_ratio")
-        sentences.append(_ratio_sentence(ch, comparison.pre[i, j], comparison.post[i, j],
-                                         comparison.percent_change[i, j]))
+        sentences.append(
+            _ratio_sentence(
+                ch, comparison.pre[i, j], comparison.post[i, j], comparison.percent_change[i, j]
+            )
+        )
         for band in ("theta", "alpha"):
             name = f"{band}_median_frequency_hz"
             if name in comparison.measure_names:
                 k = comparison.measure_names.index(name)
-                sentences.append(_median_sentence(ch, band, comparison.pre[i, k],
-                                                  comparison.post[i, k]))
+                sentences.append(
+                    _median_sentence(ch, band, comparison.pre[i, k], comparison.post[i, k])
+                )
     return sentences
 
 
@@ -97,8 +109,11 @@ def describe_statistics(stats: GroupStatistics, *, alpha_level: float = 0.05) ->
     list of str
     """
     sentences = []
-    measures = [m for m in ("alpha_theta_ratio", "alpha_median_frequency_hz",
-                            "theta_median_frequency_hz") if m in stats.measure_names]
+    measures = [
+        m
+        for m in ("alpha_theta_ratio", "alpha_median_frequency_hz", "theta_median_frequency_hz")
+        if m in stats.measure_names
+    ]
     for i, ch in enumerate(stats.channel_names):
         where = "averaged over channels" if ch == "mean" else f"at {ch}"
         for m in measures:
@@ -114,5 +129,6 @@ def describe_statistics(stats: GroupStatistics, *, alpha_level: float = 0.05) ->
                 f"{label} {where}: median change {stats.median_change[i, j]:+.3g} across "
                 f"{stats.n_subjects} subjects; Wilcoxon p = {p:.3g}, rank-biserial "
                 f"r = {r:+.2f} ({verdict} {direction} at the {alpha_level:g} level, "
-                "uncorrected for the number of tests).")
+                "uncorrected for the number of tests)."
+            )
     return sentences

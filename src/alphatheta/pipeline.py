@@ -65,6 +65,7 @@ def run_group_comparison(
     pairs = read_pairs(pairs_path)
     comparisons = tuple(
         run_comparison(p.pre, p.post, fs_hz=fs_hz, channels=channels, settings=settings)
-        for p in pairs)
+        for p in pairs
+    )
     subjects = tuple(p.subject for p in pairs)
     return GroupResult(subjects, comparisons, paired_statistics(comparisons, subjects))

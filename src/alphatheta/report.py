@@ -55,16 +55,23 @@ def _psd_figure(pre: Analysis, post: Analysis) -> Figure:
     for i, (ax, name) in enumerate(zip(axes, names, strict=False)):
         for k, band in enumerate(bands):
             ax.axvspan(band.low_hz, band.high_hz, color=_BAND_COLOURS[k % 5], lw=0)
-            ax.text((band.low_hz + band.high_hz) / 2, 0.98, band.name, ha="center",
-                    va="top", rotation=90, fontsize=7, transform=ax.get_xaxis_transform())
+            ax.text(
+                (band.low_hz + band.high_hz) / 2,
+                0.98,
+                band.name,
+                ha="center",
+                va="top",
+                rotation=90,
+                fontsize=7,
+                transform=ax.get_xaxis_transform(),
+            )
         ax.semilogy(f[shown], pre.spectrum.psd_uv2_per_hz[i, shown], color=_PRE, label="pre")
-        ax.semilogy(f[shown], post.spectrum.psd_uv2_per_hz[i, shown], color=_POST,
-                    label="post")
+        ax.semilogy(f[shown], post.spectrum.psd_uv2_per_hz[i, shown], color=_POST, label="post")
         ax.set_title(name, fontsize=9)
         ax.set_xlabel("frequency (Hz)", fontsize=8)
         ax.set_ylabel("PSD (uV²/Hz)", fontsize=8)
         ax.tick_params(labelsize=7)
-    for ax in axes[len(names):]:
+    for ax in axes[len(names) :]:
         ax.set_visible(False)
     axes[0].legend(fontsize=7, loc="lower left")
     return figure
@@ -77,8 +84,10 @@ def _bars_figure(comparison: Comparison) -> Figure:
     ax_abs, ax_rel, ax_ratio = figure.subplots(1, 3)
     bands = pre.powers.band_names
     x = np.arange(len(bands))
-    for ax, values, label in ((ax_abs, "absolute_power_uv2", "band power (uV²)"),
-                              (ax_rel, "relative_power", "relative power")):
+    for ax, values, label in (
+        (ax_abs, "absolute_power_uv2", "band power (uV²)"),
+        (ax_rel, "relative_power", "relative power"),
+    ):
         a = getattr(pre.powers, values)[row]
         b = getattr(post.powers, values)[row]
         ax.bar(x - 0.2, a, 0.4, color=_PRE, label="pre")
@@ -119,8 +128,11 @@ def _median_figure(comparison: Comparison) -> Figure:
 
 def _group_figure(stats: GroupStatistics) -> Figure:
     row = stats.channel_names.index("mean") if "mean" in stats.channel_names else 0
-    measures = [m for m in ("alpha_theta_ratio", "alpha_median_frequency_hz",
-                            "theta_median_frequency_hz") if m in stats.measure_names]
+    measures = [
+        m
+        for m in ("alpha_theta_ratio", "alpha_median_frequency_hz", "theta_median_frequency_hz")
+        if m in stats.measure_names
+    ]
     figure = _new_figure(3.6 * len(measures), 3.2)
     axes = np.atleast_1d(figure.subplots(1, len(measures)))
     for ax, m in zip(axes, measures, strict=True):
@@ -150,12 +162,18 @@ def comparison_figures(
     list of (caption, data URI)
     """
     figures = [
-        ("Power spectral density before (blue) and after (red), bands shaded.",
-         _psd_figure(comparison.pre_analysis, comparison.post_analysis)),
-        ("Band powers (absolute and relative) and the alpha/theta ratio per channel.",
-         _bars_figure(comparison)),
-        ("Median frequency of each band, before (circles) and after (squares).",
-         _median_figure(comparison)),
+        (
+            "Power spectral density before (blue) and after (red), bands shaded.",
+            _psd_figure(comparison.pre_analysis, comparison.post_analysis),
+        ),
+        (
+            "Band powers (absolute and relative) and the alpha/theta ratio per channel.",
+            _bars_figure(comparison),
+        ),
+        (
+            "Median frequency of each band, before (circles) and after (squares).",
+            _median_figure(comparison),
+        ),
     ]
     if stats is not None:
         figures.append(("Each subject's value before and after.", _group_figure(stats)))
@@ -169,14 +187,18 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
         return html.escape(str(v))
 
     head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
-    body = "".join("<tr>" + "".join(f"<td>{cell(v)}</td>" for v in row) + "</tr>"
-                   for row in rows)
+    body = "".join("<tr>" + "".join(f"<td>{cell(v)}</td>" for v in row) + "</tr>" for row in rows)
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
-_KEY_MEASURES = ("alpha_theta_ratio", "theta_absolute_power_uv2", "alpha_absolute_power_uv2",
-                 "theta_median_frequency_hz", "alpha_median_frequency_hz",
-                 "peak_alpha_frequency_hz")
+_KEY_MEASURES = (
+    "alpha_theta_ratio",
+    "theta_absolute_power_uv2",
+    "alpha_absolute_power_uv2",
+    "theta_median_frequency_hz",
+    "alpha_median_frequency_hz",
+    "peak_alpha_frequency_hz",
+)
 
 _CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
 table{border-collapse:collapse;font-size:13px;margin:1em 0}td,th{border:1px solid #ccc;
@@ -211,48 +233,98 @@ def render_report(
     """
     spec = comparison.pre_analysis.spectrum
     w = spec.settings
-    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
-             f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
-             f"<h1>{html.escape(title)}</h1>"]
+    parts = [
+        f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+        f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
+        f"<h1>{html.escape(title)}</h1>",
+    ]
     if pre_label or post_label:
-        parts.append(f"<p>Before: <code>{html.escape(pre_label)}</code><br>After: "
-                     f"<code>{html.escape(post_label)}</code></p>")
-    reject = (f"windows whose peak-to-peak amplitude exceeded {spec.reject_ptp_uv:g} uV in "
-              "any channel were dropped" if spec.reject_ptp_uv is not None
-              else "no windows were rejected")
+        parts.append(
+            f"<p>Before: <code>{html.escape(pre_label)}</code><br>After: "
+            f"<code>{html.escape(post_label)}</code></p>"
+        )
+    reject = (
+        f"windows whose peak-to-peak amplitude exceeded {spec.reject_ptp_uv:g} uV in "
+        "any channel were dropped"
+        if spec.reject_ptp_uv is not None
+        else "no windows were rejected"
+    )
     kept = "; ".join(
         f"{label}: {a.spectrum.n_windows_kept} kept, {a.spectrum.n_windows_dropped} dropped"
-        for label, a in (("before", comparison.pre_analysis),
-                         ("after", comparison.post_analysis)))
+        for label, a in (("before", comparison.pre_analysis), ("after", comparison.post_analysis))
+    )
     parts.append(
         f"<p>Welch PSD: {w.window_s:g} s {html.escape(w.window)} windows, "
         f"{100 * w.overlap_fraction:g} % overlap, {w.detrend} detrend, {w.average} "
         f"averaging; {reject} ({kept}). Relative power is relative to "
         f"{comparison.pre_analysis.powers.total_range_hz[0]:g}-"
         f"{comparison.pre_analysis.powers.total_range_hz[1]:g} Hz. The row "
-        "<code>mean</code> is computed from the channel-averaged spectrum.</p>")
-    parts.append(f"<div class='note'><strong>Disclaimer.</strong> {html.escape(DISCLAIMER)}"
-                 "</div>")
-    parts.append("<h2>What moved</h2><ul>" + "".join(
-        f"<li>{html.escape(s)}</li>" for s in describe_comparison(comparison)) + "</ul>")
+        "<code>mean</code> is computed from the channel-averaged spectrum.</p>"
+    )
+    parts.append(f"<div class='note'><strong>Disclaimer.</strong> {html.escape(DISCLAIMER)}</div>")
+    parts.append(
+        "<h2>What moved</h2><ul>"
+        + "".join(f"<li>{html.escape(s)}</li>" for s in describe_comparison(comparison))
+        + "</ul>"
+    )
     if stats is not None:
-        parts.append(f"<h2>Across {stats.n_subjects} subjects</h2><ul>" + "".join(
-            f"<li>{html.escape(s)}</li>" for s in describe_statistics(stats)) + "</ul>")
-        rows = [(ch, m, stats.n_subjects, stats.median_pre[i, j], stats.median_post[i, j],
-                 stats.median_change[i, j], stats.p_value[i, j], stats.rank_biserial[i, j])
-                for i, ch in enumerate(stats.channel_names)
-                for j, m in enumerate(stats.measure_names) if m in _KEY_MEASURES]
-        parts.append(_table(("channel", "measure", "n", "median pre", "median post",
-                             "median change", "Wilcoxon p", "rank-biserial r"), rows))
-        parts.append(f"<p>Figures below show subject <code>{html.escape(stats.subjects[0])}"
-                     "</code> in detail; every subject is in summary.csv.</p>")
+        parts.append(
+            f"<h2>Across {stats.n_subjects} subjects</h2><ul>"
+            + "".join(f"<li>{html.escape(s)}</li>" for s in describe_statistics(stats))
+            + "</ul>"
+        )
+        rows = [
+            (
+                ch,
+                m,
+                stats.n_subjects,
+                stats.median_pre[i, j],
+                stats.median_post[i, j],
+                stats.median_change[i, j],
+                stats.p_value[i, j],
+                stats.rank_biserial[i, j],
+            )
+            for i, ch in enumerate(stats.channel_names)
+            for j, m in enumerate(stats.measure_names)
+            if m in _KEY_MEASURES
+        ]
+        parts.append(
+            _table(
+                (
+                    "channel",
+                    "measure",
+                    "n",
+                    "median pre",
+                    "median post",
+                    "median change",
+                    "Wilcoxon p",
+                    "rank-biserial r",
+                ),
+                rows,
+            )
+        )
+        parts.append(
+            f"<p>Figures below show subject <code>{html.escape(stats.subjects[0])}"
+            "</code> in detail; every subject is in summary.csv.</p>"
+        )
     for caption, uri in comparison_figures(comparison, stats):
-        parts.append(f"<figure><img alt='{html.escape(caption)}' src='{uri}'>"
-                     f"<figcaption>{html.escape(caption)}</figcaption></figure>")
-    rows = [(ch, m, comparison.pre[i, j], comparison.post[i, j], comparison.change[i, j],
-             comparison.percent_change[i, j])
-            for i, ch in enumerate(comparison.channel_names)
-            for j, m in enumerate(comparison.measure_names) if m in _KEY_MEASURES]
+        parts.append(
+            f"<figure><img alt='{html.escape(caption)}' src='{uri}'>"
+            f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+        )
+    rows = [
+        (
+            ch,
+            m,
+            comparison.pre[i, j],
+            comparison.post[i, j],
+            comparison.change[i, j],
+            comparison.percent_change[i, j],
+        )
+        for i, ch in enumerate(comparison.channel_names)
+        for j, m in enumerate(comparison.measure_names)
+        if m in _KEY_MEASURES
+    ]
     parts.append("<h2>Key measures</h2>")
     parts.append(_table(("channel", "measure", "pre", "post", "change", "% change"), rows))
     parts.append("<p>All measures are in summary.csv.</p></body></html>")

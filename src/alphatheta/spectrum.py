@@ -65,17 +65,33 @@ class WelchSettings:
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.window_s) and self.window_s > 0):
-            raise input_error("invalid window length", expected="window_s > 0 s",
-                              found=repr(self.window_s), fix="pass a positive --window-s")
+            raise input_error(
+                "invalid window length",
+                expected="window_s > 0 s",
+                found=repr(self.window_s),
+                fix="pass a positive --window-s",
+            )
         if not 0 <= self.overlap_fraction < 1:
-            raise input_error("invalid overlap", expected="0 <= overlap_fraction < 1",
-                              found=repr(self.overlap_fraction), fix="e.g. --overlap 0.5")
+            raise input_error(
+                "invalid overlap",
+                expected="0 <= overlap_fraction < 1",
+                found=repr(self.overlap_fraction),
+                fix="e.g. --overlap 0.5",
+            )
         if self.detrend not in ("constant", "linear", False):
-            raise input_error("invalid detrend", expected="'constant', 'linear' or False",
-                              found=repr(self.detrend), fix="use one of these")
+            raise input_error(
+                "invalid detrend",
+                expected="'constant', 'linear' or False",
+                found=repr(self.detrend),
+                fix="use one of these",
+            )
         if self.average not in ("mean", "median"):
-            raise input_error("invalid average", expected="'mean' or 'median'",
-                              found=repr(self.average), fix="use one of these")
+            raise input_error(
+                "invalid average",
+                expected="'mean' or 'median'",
+                found=repr(self.average),
+                fix="use one of these",
+            )
 
     def samples_per_window(self, fs_hz: float) -> int:
         """Window length in samples, ``round(window_s * fs_hz)``."""
@@ -182,9 +198,15 @@ def welch_psd(
         )
     data = recording.data_uv
     n_windows = (recording.n_samples - n_per_seg) // step + 1
-    kwargs = {"fs": fs_hz, "window": settings.window, "nperseg": n_per_seg,
-              "detrend": settings.detrend, "scaling": "density",
-              "average": settings.average, "axis": -1}
+    kwargs = {
+        "fs": fs_hz,
+        "window": settings.window,
+        "nperseg": n_per_seg,
+        "detrend": settings.detrend,
+        "scaling": "density",
+        "average": settings.average,
+        "axis": -1,
+    }
     n_dropped = 0
     if reject_ptp_uv is not None:
         # Same window starts as scipy.signal.welch: 0, step, 2 step, ... (full windows only).
@@ -208,12 +230,21 @@ def welch_psd(
     # four times its input), which for long recordings costs more in page faults than the
     # FFTs themselves. Within a block, everything is vectorized over channels and windows.
     rows_per_block = max(1, _BLOCK_BYTES // max(1, data.shape[1] * data.itemsize))
-    blocks = [signal.welch(data[i:i + rows_per_block], **kwargs)
-              for i in range(0, data.shape[0], rows_per_block)]
+    blocks = [
+        signal.welch(data[i : i + rows_per_block], **kwargs)
+        for i in range(0, data.shape[0], rows_per_block)
+    ]
     freqs_hz = blocks[0][0]
     psd = np.concatenate([block[1] for block in blocks], axis=0)
-    return Spectrum(freqs_hz, psd, recording.channel_names, n_windows - n_dropped,
-                    n_dropped, settings, reject_ptp_uv)
+    return Spectrum(
+        freqs_hz,
+        psd,
+        recording.channel_names,
+        n_windows - n_dropped,
+        n_dropped,
+        settings,
+        reject_ptp_uv,
+    )
 
 
 def average_channels(
@@ -250,8 +281,17 @@ def average_channels(
         raise input_error(
             "cannot average channels",
             expected=f"channels among {', '.join(spectrum.channel_names)}",
-            found=", ".join(missing) or "none", fix="correct the channel names")
+            found=", ".join(missing) or "none",
+            fix="correct the channel names",
+        )
     index = [spectrum.channel_names.index(ch) for ch in names]
     mean = spectrum.psd_uv2_per_hz[index].mean(axis=0, keepdims=True)
-    return Spectrum(spectrum.freqs_hz, mean, (name,), spectrum.n_windows_kept,
-                    spectrum.n_windows_dropped, spectrum.settings, spectrum.reject_ptp_uv)
+    return Spectrum(
+        spectrum.freqs_hz,
+        mean,
+        (name,),
+        spectrum.n_windows_kept,
+        spectrum.n_windows_dropped,
+        spectrum.settings,
+        spectrum.reject_ptp_uv,
+    )

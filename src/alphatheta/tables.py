@@ -23,12 +23,28 @@ __all__ = [
     "write_windows",
 ]
 
-BAND_POWER_COLUMNS = ("channel", "band", "low_hz", "high_hz", "absolute_power_uv2",
-                      "relative_power", "median_frequency_hz")
+BAND_POWER_COLUMNS = (
+    "channel",
+    "band",
+    "low_hz",
+    "high_hz",
+    "absolute_power_uv2",
+    "relative_power",
+    "median_frequency_hz",
+)
 RATIO_COLUMNS = ("channel", "alpha_theta_ratio", "log10_alpha_theta_ratio")
 SUMMARY_COLUMNS = ("channel", "measure", "pre", "post", "change", "percent_change")
-STATISTICS_COLUMNS = ("channel", "measure", "n_subjects", "median_pre", "median_post",
-                      "median_change", "wilcoxon_statistic", "p_value", "rank_biserial")
+STATISTICS_COLUMNS = (
+    "channel",
+    "measure",
+    "n_subjects",
+    "median_pre",
+    "median_post",
+    "median_change",
+    "wilcoxon_statistic",
+    "p_value",
+    "rank_biserial",
+)
 WINDOW_COLUMNS = ("recording", "n_windows_kept", "n_windows_dropped", "reject_ptp_uv")
 
 
@@ -50,10 +66,23 @@ def _write(path: Path, header: Sequence[str], rows: Iterable[Sequence[object]]) 
 def write_band_powers(analysis: Analysis, path: Path) -> None:
     """Write ``band_powers.csv``: one row per channel (and ``mean``) and band."""
     p = analysis.powers
-    _write(path, BAND_POWER_COLUMNS, (
-        (ch, band.name, band.low_hz, band.high_hz, p.absolute_power_uv2[i, j],
-         p.relative_power[i, j], p.median_frequency_hz[i, j])
-        for i, ch in enumerate(p.channel_names) for j, band in enumerate(p.bands)))
+    _write(
+        path,
+        BAND_POWER_COLUMNS,
+        (
+            (
+                ch,
+                band.name,
+                band.low_hz,
+                band.high_hz,
+                p.absolute_power_uv2[i, j],
+                p.relative_power[i, j],
+                p.median_frequency_hz[i, j],
+            )
+            for i, ch in enumerate(p.channel_names)
+            for j, band in enumerate(p.bands)
+        ),
+    )
 
 
 def write_ratios(analysis: Analysis, path: Path) -> None:
@@ -64,9 +93,19 @@ def write_ratios(analysis: Analysis, path: Path) -> None:
 
 def write_windows(rows: Iterable[tuple[str, Analysis]], path: Path) -> None:
     """Write ``windows.csv``: windows kept and dropped by artifact rejection."""
-    _write(path, WINDOW_COLUMNS, (
-        (label, a.spectrum.n_windows_kept, a.spectrum.n_windows_dropped,
-         a.spectrum.reject_ptp_uv) for label, a in rows))
+    _write(
+        path,
+        WINDOW_COLUMNS,
+        (
+            (
+                label,
+                a.spectrum.n_windows_kept,
+                a.spectrum.n_windows_dropped,
+                a.spectrum.reject_ptp_uv,
+            )
+            for label, a in rows
+        ),
+    )
 
 
 def write_summary(
@@ -78,17 +117,36 @@ def write_summary(
     """
     header = SUMMARY_COLUMNS if subjects is None else ("subject", *SUMMARY_COLUMNS)
     labels = [()] * len(comparisons) if subjects is None else [(s,) for s in subjects]
-    _write(path, header, (
-        (*label, ch, m, c.pre[i, j], c.post[i, j], c.change[i, j], c.percent_change[i, j])
-        for label, c in zip(labels, comparisons, strict=True)
-        for i, ch in enumerate(c.channel_names) for j, m in enumerate(c.measure_names)))
+    _write(
+        path,
+        header,
+        (
+            (*label, ch, m, c.pre[i, j], c.post[i, j], c.change[i, j], c.percent_change[i, j])
+            for label, c in zip(labels, comparisons, strict=True)
+            for i, ch in enumerate(c.channel_names)
+            for j, m in enumerate(c.measure_names)
+        ),
+    )
 
 
 def write_statistics(stats: GroupStatistics, path: Path) -> None:
     """Write ``statistics.csv``: paired Wilcoxon tests and rank-biserial effect sizes."""
-    _write(path, STATISTICS_COLUMNS, (
-        (ch, m, stats.n_subjects, stats.median_pre[i, j], stats.median_post[i, j],
-         stats.median_change[i, j], stats.wilcoxon_statistic[i, j], stats.p_value[i, j],
-         stats.rank_biserial[i, j])
-        for i, ch in enumerate(stats.channel_names)
-        for j, m in enumerate(stats.measure_names)))
+    _write(
+        path,
+        STATISTICS_COLUMNS,
+        (
+            (
+                ch,
+                m,
+                stats.n_subjects,
+                stats.median_pre[i, j],
+                stats.median_post[i, j],
+                stats.median_change[i, j],
+                stats.wilcoxon_statistic[i, j],
+                stats.p_value[i, j],
+                stats.rank_biserial[i, j],
+            )
+            for i, ch in enumerate(stats.channel_names)
+            for j, m in enumerate(stats.measure_names)
+        ),
+    )

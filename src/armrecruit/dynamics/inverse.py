@@ -54,6 +54,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from armrecruit._frozen import freeze_array_fields
 from armrecruit.errors import InputError
 from armrecruit.model._identity_cache import IdentityCache
 
@@ -99,6 +100,9 @@ class JointMoments:
     moment_n_m: np.ndarray
     names: tuple[str, ...]
     load_kg: float
+
+    def __post_init__(self) -> None:
+        freeze_array_fields(self)
 
     @property
     def column_names(self) -> tuple[str, ...]:

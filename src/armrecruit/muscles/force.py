@@ -36,6 +36,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from armrecruit._frozen import freeze_array_fields
 from armrecruit.errors import InputError
 from armrecruit.muscles.curves import (
     _extrapolation_constants,
@@ -100,6 +101,7 @@ class ForceCapacity:
                     "fix: all arrays are (frame, muscle)"
                 )
         object.__setattr__(self, "muscle_names", tuple(self.muscle_names))
+        freeze_array_fields(self)
 
     def force_n(self, activation: np.ndarray) -> np.ndarray:
         """Tendon force :math:`a F^{act} + F^{pas}` for activations of shape (n, m), N."""

@@ -27,6 +27,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from armrecruit._frozen import freeze_array_fields
 from armrecruit.errors import InputError, ModelError
 
 __all__ = [
@@ -97,6 +98,7 @@ class GeometryState:
         object.__setattr__(self, "moment_arm_m", arm)
         object.__setattr__(self, "muscle_names", tuple(self.muscle_names))
         object.__setattr__(self, "coordinate_names", tuple(self.coordinate_names))
+        freeze_array_fields(self)
 
     @property
     def n_frames(self) -> int:

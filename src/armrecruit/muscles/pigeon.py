@@ -71,7 +71,13 @@ __all__ = [
 
 #: The study's seven muscles, in its order.
 PAPER_MUSCLES: tuple[str, ...] = (
-    "BIClong", "BICshort", "BRA", "BRD", "TRIlong", "TRIlat", "TRImed",
+    "BIClong",
+    "BICshort",
+    "BRA",
+    "BRD",
+    "TRIlong",
+    "TRIlat",
+    "TRImed",
 )
 
 #: Pigeon et al. (1996) elbow polynomial coefficients c0..c5 (mm, theta in degrees).
@@ -227,8 +233,12 @@ class PigeonGeometry:
         ModelError
             For unknown keys or values that are not numbers.
         """
-        allowed = {"kind", "reference_shoulder_elev_deg", "reference_elbow_flex_deg",
-                   "reference_length_m"}
+        allowed = {
+            "kind",
+            "reference_shoulder_elev_deg",
+            "reference_elbow_flex_deg",
+            "reference_length_m",
+        }
         unknown = sorted(set(table) - allowed)
         if unknown:
             raise ModelError(
@@ -253,7 +263,8 @@ class PigeonGeometry:
                 "fix: write name = length_m pairs"
             )
         return cls(
-            muscle_names=tuple(muscle_names), reference_length_m=dict(lengths),
+            muscle_names=tuple(muscle_names),
+            reference_length_m=dict(lengths),
             reference_q_rad=q_ref,
         )
 
@@ -311,11 +322,7 @@ class PigeonGeometry:
             [PIGEON_SHOULDER_MOMENT_ARM_M.get(n, 0.0) for n in self.muscle_names]
         )
         reference = np.array([self.reference_length_m[n] for n in self.muscle_names])
-        length_m = (
-            reference
-            - shoulder_arm * (q[:, [0]] - self.reference_q_rad[0])
-            - elbow_change_m
-        )
+        length_m = reference - shoulder_arm * (q[:, [0]] - self.reference_q_rad[0]) - elbow_change_m
         shoulder_arm_m = np.broadcast_to(shoulder_arm, elbow_arm_m.shape)
         moment_arm_m = np.stack([shoulder_arm_m, elbow_arm_m], axis=1)  # (n, 2, m)
         speed_m_s = -np.einsum("nkm,nk->nm", moment_arm_m, qd)

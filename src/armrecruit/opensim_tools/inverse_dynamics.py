@@ -32,8 +32,14 @@ __all__ = [
 ]
 
 
-def write_motion_file(path: str | Path, time_s: np.ndarray, q_rad: np.ndarray,
-                      names: Sequence[str], *, in_degrees: bool = True) -> Path:
+def write_motion_file(
+    path: str | Path,
+    time_s: np.ndarray,
+    q_rad: np.ndarray,
+    names: Sequence[str],
+    *,
+    in_degrees: bool = True,
+) -> Path:
     """Write angles as an OpenSim motion (``.mot``) file for OpenSim's tools.
 
     Parameters
@@ -113,9 +119,7 @@ def run_opensim_inverse_dynamics(
     osim = import_opensim()
     load = float(load_kg)
     if not np.isfinite(load) or load < 0.0:
-        raise InputError(
-            f"expected load_kg >= 0, found {load_kg!r}; fix: give the hand load in kg"
-        )
+        raise InputError(f"expected load_kg >= 0, found {load_kg!r}; fix: give the hand load in kg")
     if lowpass_hz is not None and not lowpass_hz > 0.0:
         raise InputError(
             f"expected lowpass_hz > 0 or None, found {lowpass_hz!r}; fix: give a cut-off in Hz"

@@ -19,6 +19,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from armrecruit._frozen import freeze_array_fields
 from armrecruit.errors import InputError
 from armrecruit.optimization.solver import _check_options, _solve
 
@@ -62,6 +63,9 @@ class StaticOptimizationResult:
     muscle_names: tuple[str, ...]
     coordinate_names: tuple[str, ...]
     converged: np.ndarray
+
+    def __post_init__(self) -> None:
+        freeze_array_fields(self)
 
 
 def _as_array(name: str, value: np.ndarray, ndim: int) -> np.ndarray:
