@@ -24,6 +24,7 @@ fitted ranges (shoulder -90..180 deg, elbow 0..130 deg) are clipped to the range
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
@@ -50,8 +51,12 @@ ARM26_MUSCLE_NAMES: tuple[str, ...] = (
 )
 _DATA_FILE = "arm26_geometry.npz"
 _FORMAT_VERSION = 1
-# Angles this close outside the range (rad) are rounding, not a pose outside it.
-_RANGE_SLACK_RAD = 1e-9
+# Angles this close outside the fitted range (rad) are clipped without a warning: within
+# 0.1 deg of the elbow range ends the clipped pose's lengths and moment arms differ by at
+# most 0.07 mm (measured over the whole shoulder range), and OpenSim's own tutorial motion
+# dips to -0.054 deg at the elbow (the model's range check still reports that frame; this
+# only avoids saying it twice).
+_RANGE_SLACK_RAD = math.radians(0.1)
 _N_FRAMES_NAMED = 5
 
 
