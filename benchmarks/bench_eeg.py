@@ -25,9 +25,9 @@ ALPHA_HZ, THETA_HZ = 10.0, 6.0
 NOISE_UV = 2.0  # white-noise standard deviation, uV
 
 
-def make_recording(n_channels: int, duration_s: float, fs_hz: float) -> tuple[Recording,
-                                                                              np.ndarray,
-                                                                              np.ndarray]:
+def make_recording(
+    n_channels: int, duration_s: float, fs_hz: float
+) -> tuple[Recording, np.ndarray, np.ndarray]:
     """Tones of per-channel amplitudes over white noise; returns amplitudes in uV too."""
     rng = np.random.default_rng(2024)
     n = int(duration_s * fs_hz)
@@ -61,21 +61,24 @@ def main() -> int:
         # Tolerances: the tone-noise cross terms scatter band powers by ~0.1 % over 1 h.
         "alpha power": np.allclose(got_alpha, expected_alpha, rtol=5e-3),
         "theta power": np.allclose(got_theta, expected_theta, rtol=5e-3),
-        "ratio": np.allclose(result.ratios.ratio[:n], expected_alpha / expected_theta,
-                             rtol=1e-2),
+        "ratio": np.allclose(result.ratios.ratio[:n], expected_alpha / expected_theta, rtol=1e-2),
         "alpha median": np.allclose(
-            powers.median_frequency_hz[:n, powers.column("alpha")], ALPHA_HZ, atol=0.02),
+            powers.median_frequency_hz[:n, powers.column("alpha")], ALPHA_HZ, atol=0.02
+        ),
         "theta median": np.allclose(
-            powers.median_frequency_hz[:n, powers.column("theta")], THETA_HZ, atol=0.02),
+            powers.median_frequency_hz[:n, powers.column("theta")], THETA_HZ, atol=0.02
+        ),
         "rows": result.channel_names[-1] == "mean" and len(result.channel_names) == n + 1,
     }
     failed = [name for name, ok in checks.items() if not ok]
     if failed:
         print(f"WRONG ANSWER: {', '.join(failed)}", file=sys.stderr)
         return 1
-    print(f"{CASE['n_channels']} channels x {CASE['duration_s']:g} s x {CASE['fs_hz']:g} Hz: "
-          f"PSD + bands + ratios + median frequencies in {elapsed_s:.2f} s "
-          f"(budget {BUDGET_S:g} s, {result.spectrum.n_windows_kept} windows per channel)")
+    print(
+        f"{CASE['n_channels']} channels x {CASE['duration_s']:g} s x {CASE['fs_hz']:g} Hz: "
+        f"PSD + bands + ratios + median frequencies in {elapsed_s:.2f} s "
+        f"(budget {BUDGET_S:g} s, {result.spectrum.n_windows_kept} windows per channel)"
+    )
     return 0 if elapsed_s < BUDGET_S else 1
 
 

@@ -30,7 +30,7 @@ CHECK_RTOL = 1e-6  # of the peak moment; measured ~2e-9 (docs/validation.md)
 def read_sto(path: Path) -> np.ndarray:
     lines = path.read_text().splitlines()
     end = next(i for i, line in enumerate(lines) if line.strip() == "endheader")
-    return np.loadtxt(lines[end + 2:], ndmin=2)
+    return np.loadtxt(lines[end + 2 :], ndmin=2)
 
 
 def check_answer(arm26_dir: Path) -> None:
@@ -79,11 +79,15 @@ def main(argv: list[str]) -> None:
     ours_s = time_ours()
     opensim_s = time_opensim(arm26_dir)
     print(f"cores: {os.cpu_count()}")
-    print(f"armrecruit inverse_dynamics: {FRAMES:.0e} frames in {ours_s * 1e3:.1f} ms "
-          f"(best of {REPEATS}) = {FRAMES / ours_s:.3g} frames/s")
+    print(
+        f"armrecruit inverse_dynamics: {FRAMES:.0e} frames in {ours_s * 1e3:.1f} ms "
+        f"(best of {REPEATS}) = {FRAMES / ours_s:.3g} frames/s"
+    )
     if opensim_s is not None:
-        print(f"OpenSim InverseDynamicsTool: 121 frames in {opensim_s * 1e3:.1f} ms wall "
-              f"(best of 3, includes model load and file I/O) = {121 / opensim_s:.3g} frames/s")
+        print(
+            f"OpenSim InverseDynamicsTool: 121 frames in {opensim_s * 1e3:.1f} ms wall "
+            f"(best of 3, includes model load and file I/O) = {121 / opensim_s:.3g} frames/s"
+        )
 
 
 if __name__ == "__main__":

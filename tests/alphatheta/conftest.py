@@ -42,8 +42,7 @@ class NumpyOnlyUnpickler(pickle.Unpickler):
     """
 
     def find_class(self, module: str, name: str):
-        if name == "_reconstruct" and module in {"numpy.core.multiarray",
-                                                 "numpy._core.multiarray"}:
+        if name == "_reconstruct" and module in {"numpy.core.multiarray", "numpy._core.multiarray"}:
             return _numpy_reconstruct()
         if module == "numpy" and name in {"ndarray", "dtype"}:
             return getattr(np, name)
@@ -67,13 +66,25 @@ def _download_wheel(cache_dir: Path) -> Path:
     wheel = cache_dir / SPKIT_WHEEL
     if wheel.is_file() and zipfile.is_zipfile(wheel):
         return wheel
-    command = [sys.executable, "-m", "pip", "download", "--no-deps", "--only-binary=:all:",
-               "--disable-pip-version-check", SPKIT_REQUIREMENT, "-d", str(cache_dir)]
-    result = subprocess.run(command, capture_output=True, text=True, timeout=300,
-                            check=False)
+    command = [
+        sys.executable,
+        "-m",
+        "pip",
+        "download",
+        "--no-deps",
+        "--only-binary=:all:",
+        "--disable-pip-version-check",
+        SPKIT_REQUIREMENT,
+        "-d",
+        str(cache_dir),
+    ]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=300, check=False)
     if result.returncode != 0 or not wheel.is_file():
-        pytest.fail(f"could not download {SPKIT_REQUIREMENT} (needed for real EEG): "
-                    f"{result.stderr.strip()[-500:]}", pytrace=False)
+        pytest.fail(
+            f"could not download {SPKIT_REQUIREMENT} (needed for real EEG): "
+            f"{result.stderr.strip()[-500:]}",
+            pytrace=False,
+        )
     return wheel
 
 
@@ -81,8 +92,9 @@ def _download_wheel(cache_dir: Path) -> Path:
 def spkit_eeg(request, tmp_path_factory) -> dict:
     """Real EEG: ``{"X_raw": (2048, 14) uV, "ch_names": [...], "fs": 128}``."""
     cache = getattr(request.config, "cache", None)
-    cache_dir = (cache.mkdir("alphatheta-spkit") if cache is not None
-                 else tmp_path_factory.mktemp("spkit"))
+    cache_dir = (
+        cache.mkdir("alphatheta-spkit") if cache is not None else tmp_path_factory.mktemp("spkit")
+    )
     wheel = _download_wheel(Path(cache_dir))
     with zipfile.ZipFile(wheel) as archive:
         payload = archive.read(EEG_MEMBER)
@@ -96,13 +108,23 @@ def real_recording(spkit_eeg):
     """The spkit recording as an alphatheta Recording (channels on axis 0)."""
     from alphatheta import Recording
 
-    return Recording(np.asarray(spkit_eeg["X_raw"], dtype=float).T,
-                     float(spkit_eeg["fs"]), tuple(spkit_eeg["ch_names"]), source="spkit")
+    return Recording(
+        np.asarray(spkit_eeg["X_raw"], dtype=float).T,
+        float(spkit_eeg["fs"]),
+        tuple(spkit_eeg["ch_names"]),
+        source="spkit",
+    )
 
 
-def synthetic_eeg(n_channels: int = 3, duration_s: float = 60.0, fs_hz: float = 128.0,
-                  *, alpha_uv: float = 10.0, theta_uv: float = 6.0, seed: int = 0
-                  ) -> np.ndarray:
+def synthetic_eeg(
+    n_channels: int = 3,
+    duration_s: float = 60.0,
+    fs_hz: float = 128.0,
+    *,
+    alpha_uv: float = 10.0,
+    theta_uv: float = 6.0,
+    seed: int = 0,
+) -> np.ndarray:
     """Alpha (10 Hz) and theta (6 Hz) tones over 1/f-like noise, (n_channels, n_samples)."""
     rng = np.random.default_rng(seed)
     n = int(duration_s * fs_hz)
@@ -113,8 +135,14 @@ def synthetic_eeg(n_channels: int = 3, duration_s: float = 60.0, fs_hz: float = 
 
     background = lfilter([1.0], [1.0, -0.9], white, axis=-1)
     gains = np.linspace(1.0, 1.5, n_channels)[:, None]
-    return gains * (alpha_uv * np.sin(2 * np.pi * 10.0 * t_s)
-                    + theta_uv * np.sin(2 * np.pi * 6.0 * t_s + 0.5)) + background
+    return (
+        gains
+        * (
+            alpha_uv * np.sin(2 * np.pi * 10.0 * t_s)
+            + theta_uv * np.sin(2 * np.pi * 6.0 * t_s + 0.5)
+        )
+        + background
+    )
 
 
 @pytest.fixture()

@@ -43,8 +43,7 @@ def test_comparison_values(make_synthetic):
     np.testing.assert_allclose(c.change[:, j], c.post[:, j] - c.pre[:, j])
     np.testing.assert_allclose(c.percent_change[:, j], 100 * c.change[:, j] / c.pre[:, j])
     assert np.all(c.percent_change[:, j] < -60)  # 4 -> ~1
-    assert np.all(np.isnan(c.percent_change[:, c.measure_names.index(
-        "log10_alpha_theta_ratio")]))
+    assert np.all(np.isnan(c.percent_change[:, c.measure_names.index("log10_alpha_theta_ratio")]))
     assert c.value("pre", "mean", "alpha_theta_ratio") == pytest.approx(c.pre[2, j])
 
 

@@ -25,8 +25,9 @@ from alphatheta import (
 FS_HZ = 128.0
 
 
-def _tone(f0_hz: float, amplitude_uv: float = 10.0, duration_s: float = 60.0,
-          phase: float = 0.3) -> Recording:
+def _tone(
+    f0_hz: float, amplitude_uv: float = 10.0, duration_s: float = 60.0, phase: float = 0.3
+) -> Recording:
     t_s = np.arange(int(duration_s * FS_HZ)) / FS_HZ
     data = amplitude_uv * np.sin(2 * np.pi * f0_hz * t_s + phase)
     return Recording(data[np.newaxis], FS_HZ, ("O1",))
@@ -61,8 +62,7 @@ def test_tone_power_off_bin(f0_hz, amplitude_uv):
 def test_median_frequency_of_on_bin_tone_is_exact(f0_hz):
     spectrum = welch_psd(_tone(f0_hz))
     band = next(b for b in DEFAULT_BANDS if b.low_hz + 0.9 < f0_hz < b.high_hz - 0.9)
-    median = median_frequency(spectrum.freqs_hz, spectrum.psd_uv2_per_hz,
-                              band.low_hz, band.high_hz)
+    median = median_frequency(spectrum.freqs_hz, spectrum.psd_uv2_per_hz, band.low_hz, band.high_hz)
     assert median[0] == pytest.approx(f0_hz, abs=1e-9)
 
 
@@ -94,8 +94,9 @@ def test_white_noise_median_frequency_is_band_centre():
     for band in DEFAULT_BANDS:
         n_bins = int(band_mask(spectrum.freqs_hz, band.low_hz, band.high_hz).sum())
         sd_hz = spectrum.resolution_hz / 2 * np.sqrt(1.36 * n_bins * variance)
-        median = median_frequency(spectrum.freqs_hz, spectrum.psd_uv2_per_hz,
-                                  band.low_hz, band.high_hz)
+        median = median_frequency(
+            spectrum.freqs_hz, spectrum.psd_uv2_per_hz, band.low_hz, band.high_hz
+        )
         centre = (band.low_hz + band.high_hz) / 2
         assert np.all(np.abs(median - centre) < 4 * sd_hz), (band.name, median, sd_hz)
 

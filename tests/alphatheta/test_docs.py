@@ -17,8 +17,10 @@ def test_docstring_examples(name):
 
 
 def test_some_examples_exist():
-    found = sum(len(doctest.DocTestFinder().find(importlib.import_module(n)))
-                for n in MODULES)
-    examples = sum(len(t.examples) for n in MODULES
-                   for t in doctest.DocTestFinder().find(importlib.import_module(n)))
+    found = sum(len(doctest.DocTestFinder().find(importlib.import_module(n))) for n in MODULES)
+    examples = sum(
+        len(t.examples)
+        for n in MODULES
+        for t in doctest.DocTestFinder().find(importlib.import_module(n))
+    )
     assert found > 0 and examples >= 8

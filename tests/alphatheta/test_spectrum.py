@@ -14,8 +14,16 @@ FS_HZ = 128.0
 def test_defaults_match_scipy_welch(make_synthetic):
     data = make_synthetic(3, 30.0, FS_HZ)
     spectrum = welch_psd(Recording(data, FS_HZ, ("a", "b", "c")))
-    f, p = signal.welch(data, fs=FS_HZ, window="hamming", nperseg=512, noverlap=256,
-                        detrend="constant", scaling="density", average="mean")
+    f, p = signal.welch(
+        data,
+        fs=FS_HZ,
+        window="hamming",
+        nperseg=512,
+        noverlap=256,
+        detrend="constant",
+        scaling="density",
+        average="mean",
+    )
     np.testing.assert_array_equal(spectrum.freqs_hz, f)
     np.testing.assert_allclose(spectrum.psd_uv2_per_hz, p, rtol=1e-12)
     assert spectrum.resolution_hz == 0.25
@@ -24,11 +32,13 @@ def test_defaults_match_scipy_welch(make_synthetic):
 
 def test_settings_are_passed_through(make_synthetic):
     data = make_synthetic(2, 30.0, FS_HZ)
-    settings = WelchSettings(window_s=2.0, overlap_fraction=0.75, window="hann",
-                             detrend="linear", average="median")
+    settings = WelchSettings(
+        window_s=2.0, overlap_fraction=0.75, window="hann", detrend="linear", average="median"
+    )
     spectrum = welch_psd(Recording(data, FS_HZ, ("a", "b")), settings=settings)
-    _, p = signal.welch(data, fs=FS_HZ, window="hann", nperseg=256, noverlap=192,
-                        detrend="linear", average="median")
+    _, p = signal.welch(
+        data, fs=FS_HZ, window="hann", nperseg=256, noverlap=192, detrend="linear", average="median"
+    )
     np.testing.assert_allclose(spectrum.psd_uv2_per_hz, p, rtol=1e-12)
 
 
@@ -38,7 +48,7 @@ def test_rejection_averages_only_kept_windows(make_synthetic):
     rec = Recording(data, FS_HZ, ("a", "b"))
     spectrum = welch_psd(rec, reject_ptp_uv=200.0)
     starts = np.arange(0, data.shape[1] - 512 + 1, 256)
-    ptp = np.array([[np.ptp(data[c, s:s + 512]) for s in starts] for c in range(2)])
+    ptp = np.array([[np.ptp(data[c, s : s + 512]) for s in starts] for c in range(2)])
     keep = ~(ptp > 200.0).any(axis=0)
     assert spectrum.n_windows_dropped == 2 == (~keep).sum()
     assert spectrum.n_windows_kept == keep.sum()
@@ -47,7 +57,7 @@ def test_rejection_averages_only_kept_windows(make_synthetic):
     scale = 1.0 / (FS_HZ * np.sum(window**2))
     expected = np.zeros((2, 257))
     for s in starts[keep]:
-        segment = data[:, s:s + 512]
+        segment = data[:, s : s + 512]
         spec = np.fft.rfft((segment - segment.mean(axis=1, keepdims=True)) * window)
         power = np.abs(spec) ** 2 * scale
         power[:, 1:-1] *= 2
@@ -88,8 +98,7 @@ def test_settings_validation():
 def test_average_channels(make_synthetic):
     spectrum = welch_psd(Recording(make_synthetic(3, 20.0, FS_HZ), FS_HZ, ("a", "b", "c")))
     mean = average_channels(spectrum, ["a", "c"])
-    np.testing.assert_allclose(mean.psd_uv2_per_hz[0],
-                               spectrum.psd_uv2_per_hz[[0, 2]].mean(axis=0))
+    np.testing.assert_allclose(mean.psd_uv2_per_hz[0], spectrum.psd_uv2_per_hz[[0, 2]].mean(axis=0))
     assert mean.channel_names == ("mean",)
     with pytest.raises(InputError, match="cannot average"):
         average_channels(spectrum, ["z"])

@@ -26,8 +26,16 @@ RTOL = 1e-6
 def _mne_reference(data_uv: np.ndarray, fs_hz: float) -> dict[str, np.ndarray]:
     n_per_seg = int(4 * fs_hz)
     psd, freqs = mne.time_frequency.psd_array_welch(
-        data_uv, fs_hz, n_fft=n_per_seg, n_per_seg=n_per_seg, n_overlap=n_per_seg // 2,
-        window="hamming", average="mean", remove_dc=True, verbose=False)
+        data_uv,
+        fs_hz,
+        n_fft=n_per_seg,
+        n_per_seg=n_per_seg,
+        n_overlap=n_per_seg // 2,
+        window="hamming",
+        average="mean",
+        remove_dc=True,
+        verbose=False,
+    )
     out: dict[str, np.ndarray] = {"freqs": freqs, "psd": psd}
     total_mask = (freqs >= 1.0) & (freqs <= 30.0)
     total = np.trapezoid(psd[:, total_mask], freqs[total_mask], axis=-1)
@@ -36,12 +44,10 @@ def _mne_reference(data_uv: np.ndarray, fs_hz: float) -> dict[str, np.ndarray]:
         f, p = freqs[mask], psd[:, mask]
         power = np.trapezoid(p, f, axis=-1)
         steps = (p[:, 1:] + p[:, :-1]) / 2 * np.diff(f)
-        cumulative = np.concatenate([np.zeros((p.shape[0], 1)), np.cumsum(steps, axis=1)],
-                                    axis=1)
+        cumulative = np.concatenate([np.zeros((p.shape[0], 1)), np.cumsum(steps, axis=1)], axis=1)
         out[f"{band.name}_power"] = power
         out[f"{band.name}_relative"] = power / total
-        out[f"{band.name}_median"] = np.array(
-            [np.interp(c[-1] / 2, c, f) for c in cumulative])
+        out[f"{band.name}_median"] = np.array([np.interp(c[-1] / 2, c, f) for c in cumulative])
     out["ratio"] = out["alpha_power"] / out["theta_power"]
     return out
 

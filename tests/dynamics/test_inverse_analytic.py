@@ -32,9 +32,11 @@ def kinematics(q, qd=None, qdd=None, names=NAMES) -> SimpleNamespace:
     q = np.atleast_2d(np.asarray(q, dtype=float))
     zeros = np.zeros_like(q)
     return SimpleNamespace(
-        time_s=np.arange(q.shape[0]) * 0.01, q_rad=q,
+        time_s=np.arange(q.shape[0]) * 0.01,
+        q_rad=q,
         qd_rad_s=zeros if qd is None else np.atleast_2d(qd),
-        qdd_rad_s2=zeros if qdd is None else np.atleast_2d(qdd), names=names,
+        qdd_rad_s2=zeros if qdd is None else np.atleast_2d(qdd),
+        names=names,
     )
 
 
@@ -80,28 +82,55 @@ def test_elbow_at_right_angle_is_m_g_d(arm26: ArmModel) -> None:
     assert loaded == pytest.approx(m2_g_d2 + load_g_l, rel=0.02)
 
 
-PLANAR = {"m1": 2.0, "d1": 0.14, "i1": 0.012, "l1": 0.3, "m2": 1.5, "d2": 0.13,
-          "i2": 0.009, "lh": 0.27}
+PLANAR = {
+    "m1": 2.0,
+    "d1": 0.14,
+    "i1": 0.012,
+    "l1": 0.3,
+    "m2": 1.5,
+    "d2": 0.13,
+    "i2": 0.009,
+    "lh": 0.27,
+}
 
 
 def planar_arm() -> ArmModel:
     p = PLANAR
-    return model_from_mapping({
-        "name": "planar", "gravity_m_s2": [0.0, -G_M_S2, 0.0],
-        "segments": [
-            {"name": "upper", "mass_kg": p["m1"], "com_m": [0.0, -p["d1"], 0.0],
-             "inertia_kg_m2": [p["i1"], 0.003, p["i1"], 0.0, 0.0, 0.0]},
-            {"name": "fore", "mass_kg": p["m2"], "com_m": [0.0, -p["d2"], 0.0],
-             "inertia_kg_m2": [p["i2"], 0.002, p["i2"], 0.0, 0.0, 0.0]},
-        ],
-        "joints": [
-            {"coordinate": "q1", "parent_offset_m": [0.0, 0.0, 0.0], "axis": [0, 0, 1],
-             "range_deg": [-90.0, 180.0]},
-            {"coordinate": "q2", "parent_offset_m": [0.0, -p["l1"], 0.0], "axis": [0, 0, 1],
-             "range_deg": [0.0, 130.0]},
-        ],
-        "hand": {"point_m": [0.0, -p["lh"], 0.0]},
-    })
+    return model_from_mapping(
+        {
+            "name": "planar",
+            "gravity_m_s2": [0.0, -G_M_S2, 0.0],
+            "segments": [
+                {
+                    "name": "upper",
+                    "mass_kg": p["m1"],
+                    "com_m": [0.0, -p["d1"], 0.0],
+                    "inertia_kg_m2": [p["i1"], 0.003, p["i1"], 0.0, 0.0, 0.0],
+                },
+                {
+                    "name": "fore",
+                    "mass_kg": p["m2"],
+                    "com_m": [0.0, -p["d2"], 0.0],
+                    "inertia_kg_m2": [p["i2"], 0.002, p["i2"], 0.0, 0.0, 0.0],
+                },
+            ],
+            "joints": [
+                {
+                    "coordinate": "q1",
+                    "parent_offset_m": [0.0, 0.0, 0.0],
+                    "axis": [0, 0, 1],
+                    "range_deg": [-90.0, 180.0],
+                },
+                {
+                    "coordinate": "q2",
+                    "parent_offset_m": [0.0, -p["l1"], 0.0],
+                    "axis": [0, 0, 1],
+                    "range_deg": [0.0, 130.0],
+                },
+            ],
+            "hand": {"point_m": [0.0, -p["lh"], 0.0]},
+        }
+    )
 
 
 def test_planar_closed_form() -> None:
@@ -111,20 +140,31 @@ def test_planar_closed_form() -> None:
     q, qd, qdd = (rng.uniform(-2, 2, (50, 2)) for _ in range(3))
     load = 3.0
     c2, s2 = np.cos(q[:, 1]), np.sin(q[:, 1])
-    a = p["i1"] + p["m1"] * p["d1"] ** 2 + p["i2"] + p["m2"] * (p["l1"] ** 2 + p["d2"] ** 2) \
+    a = (
+        p["i1"]
+        + p["m1"] * p["d1"] ** 2
+        + p["i2"]
+        + p["m2"] * (p["l1"] ** 2 + p["d2"] ** 2)
         + load * (p["l1"] ** 2 + p["lh"] ** 2)
+    )
     beta = p["m2"] * p["l1"] * p["d2"] + load * p["l1"] * p["lh"]
     m22 = p["i2"] + p["m2"] * p["d2"] ** 2 + load * p["lh"] ** 2
     m11, m12 = a + 2 * beta * c2, m22 + beta * c2
     h = beta * s2
-    g1 = G_M_S2 * ((p["m1"] * p["d1"] + (p["m2"] + load) * p["l1"]) * np.sin(q[:, 0])
-                   + (p["m2"] * p["d2"] + load * p["lh"]) * np.sin(q[:, 0] + q[:, 1]))
+    g1 = G_M_S2 * (
+        (p["m1"] * p["d1"] + (p["m2"] + load) * p["l1"]) * np.sin(q[:, 0])
+        + (p["m2"] * p["d2"] + load * p["lh"]) * np.sin(q[:, 0] + q[:, 1])
+    )
     g2 = G_M_S2 * (p["m2"] * p["d2"] + load * p["lh"]) * np.sin(q[:, 0] + q[:, 1])
     tau1 = m11 * qdd[:, 0] + m12 * qdd[:, 1] - h * (2 * qd[:, 0] * qd[:, 1] + qd[:, 1] ** 2) + g1
     tau2 = m12 * qdd[:, 0] + m22 * qdd[:, 1] + h * qd[:, 0] ** 2 + g2
     model = planar_arm()
-    np.testing.assert_allclose(generalized_forces(model, q, qd, qdd, load_kg=load),
-                               np.column_stack([tau1, tau2]), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        generalized_forces(model, q, qd, qdd, load_kg=load),
+        np.column_stack([tau1, tau2]),
+        rtol=1e-12,
+        atol=1e-12,
+    )
     big_m = mass_matrix(model, q, load_kg=load)
     np.testing.assert_allclose(big_m[:, 0, 0], m11, rtol=1e-13)
     np.testing.assert_allclose(big_m[:, 0, 1], m12, rtol=1e-13)
@@ -162,11 +202,16 @@ def test_joint_moments_contract(arm26: ArmModel) -> None:
 def test_columns_are_matched_by_name(arm26: ArmModel) -> None:
     q = np.radians([[10.0, 20.0, 5.0]])
     qd, qdd = np.array([[0.3, -1.0, 9.0]]), np.array([[2.0, 5.0, 7.0]])
-    swapped = kinematics(q[:, [2, 1, 0]], qd[:, [2, 1, 0]], qdd[:, [2, 1, 0]],
-                         names=("extra", "r_elbow_flex", "r_shoulder_elev"))
+    swapped = kinematics(
+        q[:, [2, 1, 0]],
+        qd[:, [2, 1, 0]],
+        qdd[:, [2, 1, 0]],
+        names=("extra", "r_elbow_flex", "r_shoulder_elev"),
+    )
     ordered = kinematics(q[:, :2], qd[:, :2], qdd[:, :2])
-    np.testing.assert_array_equal(inverse_dynamics(arm26, swapped).moment_n_m,
-                                  inverse_dynamics(arm26, ordered).moment_n_m)
+    np.testing.assert_array_equal(
+        inverse_dynamics(arm26, swapped).moment_n_m, inverse_dynamics(arm26, ordered).moment_n_m
+    )
 
 
 def test_missing_coordinate_is_input_error(arm26: ArmModel) -> None:
@@ -193,7 +238,12 @@ def test_blocks_and_threads_give_the_same_answer(arm26: ArmModel) -> None:
     n = 70_001  # several blocks, a partial last block, the threaded path
     q, qd, qdd = (rng.normal(size=(n, 2)) for _ in range(3))
     many = generalized_forces(arm26, q, qd, qdd, load_kg=2.0)
-    few = np.concatenate([generalized_forces(arm26, q[i:i + 1000], qd[i:i + 1000],
-                                             qdd[i:i + 1000], load_kg=2.0)
-                          for i in range(0, n, 1000)])
+    few = np.concatenate(
+        [
+            generalized_forces(
+                arm26, q[i : i + 1000], qd[i : i + 1000], qdd[i : i + 1000], load_kg=2.0
+            )
+            for i in range(0, n, 1000)
+        ]
+    )
     np.testing.assert_array_equal(many, few)

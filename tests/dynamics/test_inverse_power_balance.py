@@ -39,8 +39,10 @@ def energy_j(model: ArmModel, q: np.ndarray, qd: np.ndarray, load_kg: float) -> 
     v_hand = v_elbow + np.cross(w2, arm_h)
     g = model.gravity_m_s2
     total = np.zeros(q.shape[0])
-    for seg, r, w, v, p in ((model.segments[0], r1, w1, v1, arm1),
-                            (model.segments[1], r2, w2, v2, elbow + arm2)):
+    for seg, r, w, v, p in (
+        (model.segments[0], r1, w1, v1, arm1),
+        (model.segments[1], r2, w2, v2, elbow + arm2),
+    ):
         inertia_ground = r @ seg.inertia_kg_m2 @ np.swapaxes(r, 1, 2)
         total += 0.5 * seg.mass_kg * np.sum(v * v, axis=1)
         total += 0.5 * np.einsum("ni,nij,nj->n", w, inertia_ground, w)

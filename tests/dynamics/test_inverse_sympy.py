@@ -14,14 +14,18 @@ LOADS_KG = (0.0, 5.0)
 
 
 def _vector(frame: me.ReferenceFrame, values: np.ndarray) -> me.Vector:
-    return sum((float(v) * axis for v, axis in zip(values, (frame.x, frame.y, frame.z),
-                                                      strict=True)), me.Vector(0))
+    return sum(
+        (float(v) * axis for v, axis in zip(values, (frame.x, frame.y, frame.z), strict=True)),
+        me.Vector(0),
+    )
 
 
 def _inertia(frame: me.ReferenceFrame, tensor: np.ndarray) -> me.Dyadic:
     axes = (frame.x, frame.y, frame.z)
-    return sum((float(tensor[i, j]) * (axes[i] | axes[j]) for i in range(3) for j in range(3)),
-               me.Dyadic(0))
+    return sum(
+        (float(tensor[i, j]) * (axes[i] | axes[j]) for i in range(3) for j in range(3)),
+        me.Dyadic(0),
+    )
 
 
 def kane_inverse_dynamics(model: ArmModel):
@@ -47,16 +51,17 @@ def kane_inverse_dynamics(model: ArmModel):
         point.v2pt_theory(elbow, ground, fore)
     seg1, seg2 = model.segments
     bodies = [
-        me.RigidBody("upper", com1, upper, seg1.mass_kg, (_inertia(upper, seg1.inertia_kg_m2),
-                                                           com1)),
-        me.RigidBody("fore", com2, fore, seg2.mass_kg, (_inertia(fore, seg2.inertia_kg_m2),
-                                                         com2)),
+        me.RigidBody(
+            "upper", com1, upper, seg1.mass_kg, (_inertia(upper, seg1.inertia_kg_m2), com1)
+        ),
+        me.RigidBody("fore", com2, fore, seg2.mass_kg, (_inertia(fore, seg2.inertia_kg_m2), com2)),
     ]
     g = _vector(ground, model.gravity_m_s2)
     bodies.append(me.Particle("load", hand, load_kg))
     loads = [(com1, seg1.mass_kg * g), (com2, seg2.mass_kg * g), (hand, load_kg * g)]
-    kane = me.KanesMethod(ground, q_ind=[q1, q2], u_ind=[u1, u2],
-                          kd_eqs=[q1.diff() - u1, q2.diff() - u2])
+    kane = me.KanesMethod(
+        ground, q_ind=[q1, q2], u_ind=[u1, u2], kd_eqs=[q1.diff() - u1, q2.diff() - u2]
+    )
     fr, frstar = kane.kanes_equations(bodies, loads)
     ud1, ud2 = sp.symbols("ud1 ud2")
     # Fr + Fr* + tau = 0  ->  tau = -(Fr + Fr*)
@@ -77,14 +82,19 @@ def test_matches_kanes_method_at_random_states(kane_functions, load_kg: float) -
     n = 200
     q = rng.uniform([-np.pi / 2, 0.0], [np.pi, 2.3], (n, 2))
     qd, qdd = rng.uniform(-8, 8, (n, 2)), rng.uniform(-60, 60, (n, 2))
-    expected = np.column_stack([
-        np.broadcast_to(np.asarray(column, dtype=float), (n,))
-        for column in function(q[:, 0], q[:, 1], qd[:, 0], qd[:, 1], qdd[:, 0], qdd[:, 1],
-                               load_kg)
-    ])
+    expected = np.column_stack(
+        [
+            np.broadcast_to(np.asarray(column, dtype=float), (n,))
+            for column in function(
+                q[:, 0], q[:, 1], qd[:, 0], qd[:, 1], qdd[:, 0], qdd[:, 1], load_kg
+            )
+        ]
+    )
     actual = generalized_forces(model, q, qd, qdd, load_kg=load_kg)
     scale = np.max(np.abs(expected), axis=0)
     assert np.max(np.abs(actual - expected) / scale) < 1e-9
     # the check is not vacuous: velocity and acceleration terms matter
-    assert np.max(np.abs(actual - generalized_forces(model, q, 0 * qd, qdd,
-                                                     load_kg=load_kg)) / scale) > 1e-2
+    assert (
+        np.max(np.abs(actual - generalized_forces(model, q, 0 * qd, qdd, load_kg=load_kg)) / scale)
+        > 1e-2
+    )

@@ -110,7 +110,9 @@ def test_path_loads_and_axis_is_normalised(tmp_path: Path) -> None:
 
 
 def test_muscles_and_geometry_are_kept_read_only(tmp_path: Path) -> None:
-    text = VALID_TOML + """
+    text = (
+        VALID_TOML
+        + """
 [geometry]
 kind = "pigeon"
 coefficients = [1.0, 2.0]
@@ -123,6 +125,7 @@ max_isometric_force_n = 624.3
 name = "TRI"
 max_isometric_force_n = 798.52
 """
+    )
     model = load_model(write(tmp_path, text))
     assert [m["name"] for m in model.muscle_table] == ["BIC", "TRI"]
     assert model.muscle_table[1]["max_isometric_force_n"] == 798.52
@@ -160,12 +163,21 @@ BAD_CASES = [
     ("mass_kg = 2.0\n", "", "segments[0].mass_kg"),
     ("com_m = [0.0, -0.15, 0.0]", "com_m = [0.0, -0.15]", "segments[0].com_m"),
     ("com_m = [0.0, -0.15, 0.0]", 'com_m = [0.0, "x", 0.0]', "segments[0].com_m[1]"),
-    ("[0.01, 0.002, 0.01, 0.0, 0.0, 0.0]", "[0.01, -0.002, 0.01, 0.0, 0.0, 0.0]",
-     "segments[0].inertia_kg_m2"),
-    ("[0.01, 0.002, 0.01, 0.0, 0.0, 0.0]", "[0.01, 0.002, 0.01, 0.05, 0.0, 0.0]",
-     "segments[0].inertia_kg_m2"),
-    ("[0.01, 0.002, 0.01, 0.0, 0.0, 0.0]", "[0.01, 0.002, 0.03, 0.0, 0.0, 0.0]",
-     "segments[0].inertia_kg_m2"),  # triangle inequality
+    (
+        "[0.01, 0.002, 0.01, 0.0, 0.0, 0.0]",
+        "[0.01, -0.002, 0.01, 0.0, 0.0, 0.0]",
+        "segments[0].inertia_kg_m2",
+    ),
+    (
+        "[0.01, 0.002, 0.01, 0.0, 0.0, 0.0]",
+        "[0.01, 0.002, 0.01, 0.05, 0.0, 0.0]",
+        "segments[0].inertia_kg_m2",
+    ),
+    (
+        "[0.01, 0.002, 0.01, 0.0, 0.0, 0.0]",
+        "[0.01, 0.002, 0.03, 0.0, 0.0, 0.0]",
+        "segments[0].inertia_kg_m2",
+    ),  # triangle inequality
     ("[0.01, 0.002, 0.01, 0.0, 0.0, 0.0]", "[0.01, 0.002, 0.01]", "segments[0].inertia_kg_m2"),
     ("axis = [0.0, 0.0, 2.0]", "axis = [0.0, 0.0, 0.0]", "joints[0].axis"),
     ("range_deg = [0.0, 130.0]", "range_deg = [130.0, 0.0]", "joints[1].range_deg"),
@@ -173,8 +185,11 @@ BAD_CASES = [
     ('coordinate = "elbow"', 'coordinate = "shoulder"', "joints[1].coordinate"),
     ('name = "fore"', 'name = "upper"', "segments[1].name"),
     ("mass_kg = 2.0", "mass_kg = 2.0\nmass_lb = 4.4", "segments[0].mass_lb"),
-    ("gravity_m_s2 = [0.0, -9.81, 0.0]", "gravity_m_s2 = [0.0, -9.81, 0.0]\ngravity = 1",
-     "gravity"),
+    (
+        "gravity_m_s2 = [0.0, -9.81, 0.0]",
+        "gravity_m_s2 = [0.0, -9.81, 0.0]\ngravity = 1",
+        "gravity",
+    ),
     ("point_m = [0.0, -0.25, 0.0]", "point_mm = [0.0, -250.0, 0.0]", "hand.point_mm"),
     ("gravity_m_s2 = [0.0, -9.81, 0.0]", "gravity_m_s2 = [0.0, -9.81]", "gravity_m_s2"),
 ]
@@ -192,8 +207,10 @@ def test_bad_field_names_file_and_key(tmp_path: Path, old: str, new: str, key: s
 
 
 def test_segment_and_joint_counts(tmp_path: Path) -> None:
-    one_segment = VALID_TOML.split("[[segments]]\nname = \"fore\"")[0] + VALID_TOML.split(
-        "inertia_kg_m2 = [0.008, 0.001, 0.008, 0.0, 0.0, 0.0]\n")[1]
+    one_segment = (
+        VALID_TOML.split('[[segments]]\nname = "fore"')[0]
+        + VALID_TOML.split("inertia_kg_m2 = [0.008, 0.001, 0.008, 0.0, 0.0, 0.0]\n")[1]
+    )
     with pytest.raises(ModelError, match=r"segments: expected exactly two"):
         load_model(write(tmp_path, one_segment))
 
@@ -201,9 +218,9 @@ def test_segment_and_joint_counts(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("extra", "key"),
     [
-        ('\n[[muscles]]\nforce_n = 1.0\n', "muscles[0].name"),
+        ("\n[[muscles]]\nforce_n = 1.0\n", "muscles[0].name"),
         ('\n[[muscles]]\nname = "A"\n\n[[muscles]]\nname = "A"\n', "muscles[1].name"),
-        ('\ngeometry = 3\n', "geometry"),
+        ("\ngeometry = 3\n", "geometry"),
     ],
 )
 def test_bad_muscle_and_geometry_tables(tmp_path: Path, extra: str, key: str) -> None:

@@ -156,5 +156,4 @@ def test_force_velocity_matches_opensim(arm26, name: str) -> None:
             for v in velocities
         ]
         # OpenSim's Newton tolerance is 1e-6 on velocity; its iterates land within ~1e-11
-        np.testing.assert_allclose(curves.force_velocity(velocities), osim_fv, rtol=1e-9,
-                                   atol=1e-9)
+        np.testing.assert_allclose(curves.force_velocity(velocities), osim_fv, rtol=1e-9, atol=1e-9)

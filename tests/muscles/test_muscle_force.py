@@ -18,15 +18,24 @@ NAMES = tuple(p.name for p in PARAMETERS)
 
 def _state(length_m: np.ndarray, speed_m_s: np.ndarray) -> GeometryState:
     n = length_m.shape[0]
-    return GeometryState(length_m, speed_m_s, np.zeros((n, 2, len(NAMES))), NAMES,
-                         ("r_shoulder_elev", "r_elbow_flex"))
+    return GeometryState(
+        length_m,
+        speed_m_s,
+        np.zeros((n, 2, len(NAMES))),
+        NAMES,
+        ("r_shoulder_elev", "r_elbow_flex"),
+    )
 
 
 def _optimal_lengths_m() -> np.ndarray:
     # L_mt at which each fiber sits at l_opt: l_ts + l_opt cos(alpha0)
-    return np.array([p.tendon_slack_length_m
-                     + p.optimal_fiber_length_m * math.cos(p.pennation_at_optimal_rad)
-                     for p in PARAMETERS])
+    return np.array(
+        [
+            p.tendon_slack_length_m
+            + p.optimal_fiber_length_m * math.cos(p.pennation_at_optimal_rad)
+            for p in PARAMETERS
+        ]
+    )
 
 
 def test_isometric_at_optimal_length_gives_f0_cos_alpha0() -> None:
@@ -35,8 +44,9 @@ def test_isometric_at_optimal_length_gives_f0_cos_alpha0() -> None:
     assert isinstance(capacity, ForceCapacity)
     f0 = np.array([p.max_isometric_force_n for p in PARAMETERS])
     alpha0 = np.array([p.pennation_at_optimal_rad for p in PARAMETERS])
-    np.testing.assert_allclose(capacity.fiber_length_m[0],
-                               [p.optimal_fiber_length_m for p in PARAMETERS], rtol=1e-12)
+    np.testing.assert_allclose(
+        capacity.fiber_length_m[0], [p.optimal_fiber_length_m for p in PARAMETERS], rtol=1e-12
+    )
     np.testing.assert_allclose(capacity.pennation_rad[0], alpha0, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(capacity.active_force_n[0], f0 * np.cos(alpha0), rtol=1e-12)
     np.testing.assert_allclose(capacity.passive_force_n[0], 0.0, atol=1e-9)
@@ -55,8 +65,9 @@ def test_fiber_velocity_and_force_velocity() -> None:
 
 
 def test_passive_switch_and_ideal() -> None:
-    length = (_optimal_lengths_m() + 0.3 * np.array([p.optimal_fiber_length_m
-                                                     for p in PARAMETERS]))[None, :]
+    length = (
+        _optimal_lengths_m() + 0.3 * np.array([p.optimal_fiber_length_m for p in PARAMETERS])
+    )[None, :]
     state = _state(length, np.full_like(length, -0.2))
     with_passive = muscle_capacity(PARAMETERS, state)
     without = muscle_capacity(PARAMETERS, state, passive=False)
@@ -64,11 +75,14 @@ def test_passive_switch_and_ideal() -> None:
     assert np.all(with_passive.passive_force_n > 0)
     np.testing.assert_array_equal(without.passive_force_n, 0.0)
     np.testing.assert_array_equal(without.active_force_n, with_passive.active_force_n)
-    np.testing.assert_array_equal(ideal.active_force_n[0],
-                                  [p.max_isometric_force_n for p in PARAMETERS])
+    np.testing.assert_array_equal(
+        ideal.active_force_n[0], [p.max_isometric_force_n for p in PARAMETERS]
+    )
     np.testing.assert_array_equal(ideal.passive_force_n, 0.0)
-    np.testing.assert_allclose(with_passive.force_n(np.full((1, 6), 0.5)),
-                               0.5 * with_passive.active_force_n + with_passive.passive_force_n)
+    np.testing.assert_allclose(
+        with_passive.force_n(np.full((1, 6), 0.5)),
+        0.5 * with_passive.active_force_n + with_passive.passive_force_n,
+    )
 
 
 def test_degenerate_lengths_floor_the_fiber_and_give_no_active_force() -> None:
@@ -107,11 +121,17 @@ def test_active_capacity_matches_opensim_static_optimization_force(arm26) -> Non
         arm26.set_pose(tuple(q[i]), tuple(qd[i]))
         for j, name in enumerate(arm26.muscle_names):
             osim_force[i, j] = arm26.muscle(name).calcInextensibleTendonActiveFiberForce(
-                arm26.state, 1.0)
+                arm26.state, 1.0
+            )
     by_name = {p.name: p for p in PARAMETERS}
     parameters = [by_name[n] for n in arm26.muscle_names]
-    state = GeometryState(length, speed, np.zeros((len(q), 2, 6)), arm26.muscle_names,
-                          ("r_shoulder_elev", "r_elbow_flex"))
+    state = GeometryState(
+        length,
+        speed,
+        np.zeros((len(q), 2, 6)),
+        arm26.muscle_names,
+        ("r_shoulder_elev", "r_elbow_flex"),
+    )
     ours = muscle_capacity(parameters, state).active_force_n
     assert np.all(osim_force > 0)
     np.testing.assert_allclose(ours, osim_force, rtol=1e-6)

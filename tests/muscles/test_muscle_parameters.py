@@ -17,11 +17,21 @@ from armrecruit.muscles.parameters import (
 
 def test_arm26_values_and_order() -> None:
     muscles = arm26_parameters()
-    assert [m.name for m in muscles] == ["TRIlong", "TRIlat", "TRImed", "BIClong", "BICshort",
-                                         "BRA"]
+    assert [m.name for m in muscles] == [
+        "TRIlong",
+        "TRIlat",
+        "TRImed",
+        "BIClong",
+        "BICshort",
+        "BRA",
+    ]
     bra = muscles[-1]
-    assert (bra.max_isometric_force_n, bra.optimal_fiber_length_m, bra.tendon_slack_length_m,
-            bra.pennation_at_optimal_rad) == (987.26, 0.0858, 0.0535, 0.0)
+    assert (
+        bra.max_isometric_force_n,
+        bra.optimal_fiber_length_m,
+        bra.tendon_slack_length_m,
+        bra.pennation_at_optimal_rad,
+    ) == (987.26, 0.0858, 0.0535, 0.0)
     assert muscles[0].pennation_at_optimal_rad == 0.20944
     for m in muscles:
         assert (m.kshape_active, m.kshape_passive, m.af, m.flen) == (0.5, 4.0, 0.3, 1.8)
@@ -30,9 +40,13 @@ def test_arm26_values_and_order() -> None:
 
 def test_brachioradialis_holzbaur() -> None:
     brd = brachioradialis_parameters()
-    assert (brd.name, brd.max_isometric_force_n, brd.optimal_fiber_length_m,
-            brd.tendon_slack_length_m, brd.pennation_at_optimal_rad) == (
-        "BRD", 261.33, 0.173, 0.133, 0.0)
+    assert (
+        brd.name,
+        brd.max_isometric_force_n,
+        brd.optimal_fiber_length_m,
+        brd.tendon_slack_length_m,
+        brd.pennation_at_optimal_rad,
+    ) == ("BRD", 261.33, 0.173, 0.133, 0.0)
 
 
 @pytest.mark.parametrize(
@@ -49,15 +63,28 @@ def test_brachioradialis_holzbaur() -> None:
     ],
 )
 def test_validation(change: dict, message: str) -> None:
-    values = {"name": "X", "max_isometric_force_n": 100.0, "optimal_fiber_length_m": 0.1,
-              "tendon_slack_length_m": 0.2, "pennation_at_optimal_rad": 0.1} | change
+    values = {
+        "name": "X",
+        "max_isometric_force_n": 100.0,
+        "optimal_fiber_length_m": 0.1,
+        "tendon_slack_length_m": 0.2,
+        "pennation_at_optimal_rad": 0.1,
+    } | change
     with pytest.raises(ModelError, match=message):
         ThelenParameters(**values)
 
 
 def test_from_table_roundtrip_and_optional_keys() -> None:
-    rows = [{"name": "A", "max_isometric_force_n": 100, "optimal_fiber_length_m": 0.1,
-             "tendon_slack_length_m": 0.2, "pennation_at_optimal_rad": 0.0, "af": 0.25}]
+    rows = [
+        {
+            "name": "A",
+            "max_isometric_force_n": 100,
+            "optimal_fiber_length_m": 0.1,
+            "tendon_slack_length_m": 0.2,
+            "pennation_at_optimal_rad": 0.0,
+            "af": 0.25,
+        }
+    ]
     (a,) = parameters_from_table(rows)
     assert a.af == 0.25 and a.flen == 1.8
     assert isinstance(a.max_isometric_force_n, float)
@@ -67,8 +94,19 @@ def test_from_table_roundtrip_and_optional_keys() -> None:
     ("rows", "message"),
     [
         ([{"name": "A", "max_isometric_force_n": 1.0}], "optimal_fiber_length_m"),
-        ([{"name": "A", "max_isometric_force_n": 1.0, "optimal_fiber_length_m": 0.1,
-           "tendon_slack_length_m": 0.2, "pennation_at_optimal_rad": 0.0, "f0": 3}], "f0"),
+        (
+            [
+                {
+                    "name": "A",
+                    "max_isometric_force_n": 1.0,
+                    "optimal_fiber_length_m": 0.1,
+                    "tendon_slack_length_m": 0.2,
+                    "pennation_at_optimal_rad": 0.0,
+                    "f0": 3,
+                }
+            ],
+            "f0",
+        ),
         ([], "at least one"),
         (["A"], "to be a table"),
     ],

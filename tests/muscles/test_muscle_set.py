@@ -85,8 +85,9 @@ def test_geometry_from_spec_kinds_and_errors(monkeypatch: pytest.MonkeyPatch) ->
     module = types.ModuleType("armrecruit.muscles.arm26_surrogate")
     module.Arm26SurrogateGeometry = FakeSurrogate  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "armrecruit.muscles.arm26_surrogate", module)
-    assert isinstance(geometry_from_spec({"kind": "arm26_surrogate"}, ["TRIlong", "BRA"]),
-                      FakeSurrogate)
+    assert isinstance(
+        geometry_from_spec({"kind": "arm26_surrogate"}, ["TRIlong", "BRA"]), FakeSurrogate
+    )
     with pytest.raises(ModelError, match="provide muscles"):
         geometry_from_spec({"kind": "arm26_surrogate"}, ["BRA", "TRIlong"])
 

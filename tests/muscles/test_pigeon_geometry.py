@@ -21,8 +21,9 @@ GEOMETRY = PigeonGeometry()
 
 
 def _grid(elbow_deg: np.ndarray, shoulder_deg: float = 0.0) -> np.ndarray:
-    return np.column_stack([np.full(elbow_deg.shape, math.radians(shoulder_deg)),
-                            np.radians(elbow_deg)])
+    return np.column_stack(
+        [np.full(elbow_deg.shape, math.radians(shoulder_deg)), np.radians(elbow_deg)]
+    )
 
 
 def test_is_a_muscle_geometry_with_paper_muscles() -> None:
@@ -54,8 +55,9 @@ def test_shapes_signs_and_reference_lengths() -> None:
     np.testing.assert_allclose(shoulder, [0.02921, 0.02921, 0, 0, -0.0254, 0, 0])
     np.testing.assert_array_equal(state.lengthening_speed_m_s, 0.0)
     ref = GEOMETRY.evaluate(np.array([[0.0, math.pi / 2]]), np.zeros((1, 2)))
-    np.testing.assert_allclose(ref.length_m[0], [REFERENCE_LENGTH_M[n] for n in PAPER_MUSCLES],
-                               rtol=1e-15)
+    np.testing.assert_allclose(
+        ref.length_m[0], [REFERENCE_LENGTH_M[n] for n in PAPER_MUSCLES], rtol=1e-15
+    )
 
 
 def test_moment_arm_is_minus_length_derivative() -> None:
@@ -102,8 +104,11 @@ def test_invalid_inputs() -> None:
 
 def test_from_table_reference_pose_moves_lengths() -> None:
     geometry = PigeonGeometry.from_table(
-        {"kind": "pigeon1996", "reference_elbow_flex_deg": 60.0,
-         "reference_length_m": {"BRA": 0.13}},
+        {
+            "kind": "pigeon1996",
+            "reference_elbow_flex_deg": 60.0,
+            "reference_length_m": {"BRA": 0.13},
+        },
         ["BRA", "BRD"],
     )
     state = geometry.evaluate(np.array([[0.0, math.radians(60.0)]]), np.zeros((1, 2)))
@@ -133,8 +138,14 @@ def test_moment_arms_against_arm26(arm26) -> None:
     elbow_difference_mm = np.abs(ours[:, 1, :] - osim_arm[:, 1, :]) * 1e3
     # measured maxima (mm): TRI* 3.7 (130 deg), BIC 5.3 (0 deg), BRA 9.7 (0 deg); the
     # bounds leave ~0.5 mm so that a changed coefficient or unit slip fails
-    bounds_mm = {"TRIlong": 4.2, "TRIlat": 4.2, "TRImed": 4.2, "BIClong": 5.8,
-                 "BICshort": 5.8, "BRA": 10.2}
+    bounds_mm = {
+        "TRIlong": 4.2,
+        "TRIlat": 4.2,
+        "TRImed": 4.2,
+        "BIClong": 5.8,
+        "BICshort": 5.8,
+        "BRA": 10.2,
+    }
     for j, name in enumerate(names):
         assert elbow_difference_mm[:, j].max() < bounds_mm[name], name
     shoulder_mm = {n: (ours[0, 0, j] * 1e3, osim_arm[0, 0, j] * 1e3) for j, n in enumerate(names)}

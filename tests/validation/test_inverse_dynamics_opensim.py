@@ -38,7 +38,7 @@ def read_sto(path: Path) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
     lines = path.read_text().splitlines()
     end = next(i for i, line in enumerate(lines) if line.strip() == "endheader")
     labels = tuple(lines[end + 1].split())
-    data = np.loadtxt(lines[end + 2:], ndmin=2)
+    data = np.loadtxt(lines[end + 2 :], ndmin=2)
     return data[:, 0], data[:, 1:], labels[1:]
 
 
@@ -72,28 +72,38 @@ def second_motion(tmp_path_factory: pytest.TempPathFactory) -> Path:
     shoulder_rad = np.radians(20.0 + 35.0 * np.sin(2 * np.pi * 0.6 * time_s))
     elbow_rad = np.radians(65.0 - 55.0 * np.cos(2 * np.pi * 0.8 * time_s))
     path = tmp_path_factory.mktemp("motion") / "shoulder_elbow.mot"
-    return write_motion_file(path, time_s, np.column_stack([shoulder_rad, elbow_rad]),
-                             ("r_shoulder_elev", "r_elbow_flex"))
+    return write_motion_file(
+        path,
+        time_s,
+        np.column_stack([shoulder_rad, elbow_rad]),
+        ("r_shoulder_elev", "r_elbow_flex"),
+    )
 
 
-@pytest.mark.parametrize(("folder", "lowpass_hz"),
-                         [("UnfilteredResults", None), ("FilteredResults", 6.0)])
-def test_tutorial_reference_files(arm26, arm26_dir: Path, arm26_motion: Path, folder: str,
-                                  lowpass_hz: float | None) -> None:
+@pytest.mark.parametrize(
+    ("folder", "lowpass_hz"), [("UnfilteredResults", None), ("FilteredResults", 6.0)]
+)
+def test_tutorial_reference_files(
+    arm26, arm26_dir: Path, arm26_motion: Path, folder: str, lowpass_hz: float | None
+) -> None:
     time_ref, moment_ref, labels = read_sto(
-        arm26_dir / "InverseDynamics" / folder / "arm26_InverseDynamics.sto")
+        arm26_dir / "InverseDynamics" / folder / "arm26_InverseDynamics.sto"
+    )
     assert labels == COLUMNS
     time_s, ours = our_moments(arm26, arm26_motion, 0.0, lowpass_hz)
     reference = on_motion_frames(time_ref, moment_ref, time_s)
     assert np.all(relative_rms(ours, reference) <= RMS_TOLERANCE)
 
 
-def test_harness_reproduces_the_reference_file(arm26_dir: Path, arm26_osim: Path,
-                                               arm26_motion: Path, tmp_path: Path) -> None:
+def test_harness_reproduces_the_reference_file(
+    arm26_dir: Path, arm26_osim: Path, arm26_motion: Path, tmp_path: Path
+) -> None:
     time_s, moments, labels = run_opensim_inverse_dynamics(
-        arm26_osim, arm26_motion, lowpass_hz=6.0, workdir=tmp_path)
+        arm26_osim, arm26_motion, lowpass_hz=6.0, workdir=tmp_path
+    )
     time_ref, moment_ref, _ = read_sto(
-        arm26_dir / "InverseDynamics" / "FilteredResults" / "arm26_InverseDynamics.sto")
+        arm26_dir / "InverseDynamics" / "FilteredResults" / "arm26_InverseDynamics.sto"
+    )
     assert labels == COLUMNS
     np.testing.assert_allclose(time_s, time_ref, atol=1e-8)
     np.testing.assert_allclose(moments, moment_ref, atol=1e-7)
@@ -101,12 +111,19 @@ def test_harness_reproduces_the_reference_file(arm26_dir: Path, arm26_osim: Path
 
 @pytest.mark.parametrize("load_kg", LOADS_KG)
 @pytest.mark.parametrize("which", ["tutorial", "shoulder_elbow"])
-def test_hand_load_matches_opensim(arm26, arm26_osim: Path, arm26_motion: Path,
-                                   second_motion: Path, tmp_path: Path, which: str,
-                                   load_kg: float) -> None:
+def test_hand_load_matches_opensim(
+    arm26,
+    arm26_osim: Path,
+    arm26_motion: Path,
+    second_motion: Path,
+    tmp_path: Path,
+    which: str,
+    load_kg: float,
+) -> None:
     motion = arm26_motion if which == "tutorial" else second_motion
     time_os, moment_os, labels = run_opensim_inverse_dynamics(
-        arm26_osim, motion, load_kg=load_kg, workdir=tmp_path)
+        arm26_osim, motion, load_kg=load_kg, workdir=tmp_path
+    )
     assert labels == COLUMNS
     time_s, ours = our_moments(arm26, motion, load_kg, None)
     reference = on_motion_frames(time_os, moment_os, time_s)
