@@ -122,6 +122,26 @@ def _orient(
     return data if data.shape[0] <= data.shape[1] else data.T
 
 
+def _read_csv_rows(path: Path, expected: str) -> list[list[str]]:
+    """The non-blank rows of a UTF-8 CSV file (a byte-order mark is dropped)."""
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as handle:
+            rows = list(csv.reader(handle))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise input_error(
+            f"cannot read {path}",
+            expected=expected,
+            found=getattr(exc, "strerror", None) or type(exc).__name__,
+            fix="check the file and its permissions",
+        ) from None
+    return [row for row in rows if row and any(cell.strip() for cell in row)]
+
+
+def _default_names(n_channels: int) -> list[str]:
+    """Channel names ``ch1``, ``ch2``, ... for a file that carries none."""
+    return [f"ch{i + 1}" for i in range(n_channels)]
+
+
 def _finish(
     path: Path,
     data_uv: np.ndarray,
@@ -243,17 +263,7 @@ def read_csv(
     """
     path = Path(path)
     _check_file(path)
-    try:
-        with path.open(newline="", encoding="utf-8-sig") as handle:
-            rows = list(csv.reader(handle))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise input_error(
-            f"cannot read {path}",
-            expected="a UTF-8 CSV file",
-            found=getattr(exc, "strerror", None) or type(exc).__name__,
-            fix="check the file and its permissions",
-        ) from None
-    rows = [row for row in rows if row and any(cell.strip() for cell in row)]
+    rows = _read_csv_rows(path, "a UTF-8 CSV file")
     if len(rows) < 2:
         raise input_error(
             f"{path} has no data rows",
@@ -359,8 +369,7 @@ def read_npy(
         ) from None
     fs = _resolve_fs(path, None, fs_hz)
     data = _orient(path, np.asarray(data, dtype=float), None, layout)
-    names = [f"ch{i + 1}" for i in range(data.shape[0])]
-    return _finish(path, data, fs, names, channels)
+    return _finish(path, data, fs, _default_names(data.shape[0]), channels)
 
 
 def read_npz(
@@ -418,7 +427,7 @@ def read_npz(
     data = _orient(path, np.asarray(arrays["data"], dtype=float), names, layout)
     fs = _resolve_fs(path, fs_file, fs_hz)
     if names is None:
-        names = [f"ch{i + 1}" for i in range(data.shape[0])]
+        names = _default_names(data.shape[0])
     return _finish(path, data, fs, names, channels)
 
 
@@ -506,16 +515,7 @@ def read_pairs(path: str | Path) -> tuple[SubjectPair, ...]:
     """
     path = Path(path)
     _check_file(path)
-    try:
-        with path.open(newline="", encoding="utf-8-sig") as handle:
-            rows = [row for row in csv.reader(handle) if row and any(c.strip() for c in row)]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise input_error(
-            f"cannot read {path}",
-            expected="a UTF-8 CSV list of pairs",
-            found=getattr(exc, "strerror", None) or type(exc).__name__,
-            fix="check the file and its permissions",
-        ) from None
+    rows = _read_csv_rows(path, "a UTF-8 CSV list of pairs")
     header = [cell.strip().lower() for cell in rows[0]] if rows else []
     if not {"subject", "pre", "post"} <= set(header):
         raise input_error(

@@ -16,6 +16,7 @@ import numpy as np
 
 from alphatheta.analysis import Analysis, Comparison, GroupStatistics
 from alphatheta.interpret import DISCLAIMER, describe_comparison, describe_statistics
+from alphatheta.tables import STATISTICS_COLUMNS, _statistics_rows, _summary_rows
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -273,20 +274,12 @@ def render_report(
             + "".join(f"<li>{html.escape(s)}</li>" for s in describe_statistics(stats))
             + "</ul>"
         )
+        # every statistics.csv column but the Wilcoxon statistic; row[1] is the measure
+        skip = STATISTICS_COLUMNS.index("wilcoxon_statistic")
         rows = [
-            (
-                ch,
-                m,
-                stats.n_subjects,
-                stats.median_pre[i, j],
-                stats.median_post[i, j],
-                stats.median_change[i, j],
-                stats.p_value[i, j],
-                stats.rank_biserial[i, j],
-            )
-            for i, ch in enumerate(stats.channel_names)
-            for j, m in enumerate(stats.measure_names)
-            if m in _KEY_MEASURES
+            row[:skip] + row[skip + 1 :]
+            for row in _statistics_rows(stats)
+            if row[1] in _KEY_MEASURES
         ]
         parts.append(
             _table(
@@ -312,19 +305,8 @@ def render_report(
             f"<figure><img alt='{html.escape(caption)}' src='{uri}'>"
             f"<figcaption>{html.escape(caption)}</figcaption></figure>"
         )
-    rows = [
-        (
-            ch,
-            m,
-            comparison.pre[i, j],
-            comparison.post[i, j],
-            comparison.change[i, j],
-            comparison.percent_change[i, j],
-        )
-        for i, ch in enumerate(comparison.channel_names)
-        for j, m in enumerate(comparison.measure_names)
-        if m in _KEY_MEASURES
-    ]
+    # row[1]: the measure
+    rows = [row for row in _summary_rows(comparison) if row[1] in _KEY_MEASURES]
     parts.append("<h2>Key measures</h2>")
     parts.append(_table(("channel", "measure", "pre", "post", "change", "% change"), rows))
     parts.append("<p>All measures are in summary.csv.</p></body></html>")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import csv
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +61,30 @@ def _write(path: Path, header: Sequence[str], rows: Iterable[Sequence[object]]) 
         writer = csv.writer(handle, lineterminator="\n")
         writer.writerow(header)
         writer.writerows([_cell(v) for v in row] for row in rows)
+
+
+def _summary_rows(c: Comparison) -> Iterator[tuple[object, ...]]:
+    """One row per channel and measure, in :data:`SUMMARY_COLUMNS` order."""
+    for i, ch in enumerate(c.channel_names):
+        for j, m in enumerate(c.measure_names):
+            yield ch, m, c.pre[i, j], c.post[i, j], c.change[i, j], c.percent_change[i, j]
+
+
+def _statistics_rows(stats: GroupStatistics) -> Iterator[tuple[object, ...]]:
+    """One row per channel and measure, in :data:`STATISTICS_COLUMNS` order."""
+    for i, ch in enumerate(stats.channel_names):
+        for j, m in enumerate(stats.measure_names):
+            yield (
+                ch,
+                m,
+                stats.n_subjects,
+                stats.median_pre[i, j],
+                stats.median_post[i, j],
+                stats.median_change[i, j],
+                stats.wilcoxon_statistic[i, j],
+                stats.p_value[i, j],
+                stats.rank_biserial[i, j],
+            )
 
 
 def write_band_powers(analysis: Analysis, path: Path) -> None:
@@ -121,32 +145,13 @@ def write_summary(
         path,
         header,
         (
-            (*label, ch, m, c.pre[i, j], c.post[i, j], c.change[i, j], c.percent_change[i, j])
+            (*label, *row)
             for label, c in zip(labels, comparisons, strict=True)
-            for i, ch in enumerate(c.channel_names)
-            for j, m in enumerate(c.measure_names)
+            for row in _summary_rows(c)
         ),
     )
 
 
 def write_statistics(stats: GroupStatistics, path: Path) -> None:
     """Write ``statistics.csv``: paired Wilcoxon tests and rank-biserial effect sizes."""
-    _write(
-        path,
-        STATISTICS_COLUMNS,
-        (
-            (
-                ch,
-                m,
-                stats.n_subjects,
-                stats.median_pre[i, j],
-                stats.median_post[i, j],
-                stats.median_change[i, j],
-                stats.wilcoxon_statistic[i, j],
-                stats.p_value[i, j],
-                stats.rank_biserial[i, j],
-            )
-            for i, ch in enumerate(stats.channel_names)
-            for j, m in enumerate(stats.measure_names)
-        ),
-    )
+    _write(path, STATISTICS_COLUMNS, _statistics_rows(stats))

@@ -16,10 +16,13 @@ from armrecruit.errors import InputError
 
 __all__ = [
     "CONVENTIONS",
+    "check_row_width",
     "check_time_increasing",
+    "freeze_arrays",
     "input_error",
     "parse_numeric_rows",
     "read_text",
+    "require_rows",
     "show",
 ]
 
@@ -101,6 +104,54 @@ def read_text(path: str | os.PathLike[str], kind: str) -> tuple[Path, str]:
             "save the file as UTF-8 text",
         ) from None
     return path, text
+
+
+def freeze_arrays(table: object, *names: str) -> None:
+    """Store the named attributes of a frozen dataclass as read-only float64 copies."""
+    for key in names:
+        array = np.array(getattr(table, key), dtype=np.float64)
+        array.setflags(write=False)
+        object.__setattr__(table, key, array)
+
+
+def check_row_width(cells: Sequence[str], n_columns: int, line: int, path: Path, per: str) -> None:
+    """Refuse a data row without exactly one cell per column.
+
+    Parameters
+    ----------
+    cells : sequence of str
+        The row's cells.
+    n_columns : int
+        Number of columns the header names.
+    line : int
+        1-based line number of the row (for messages).
+    path : Path
+        The file (for messages).
+    per : str
+        What a column is called in the file, for messages (``"column name"``).
+
+    Raises
+    ------
+    InputError
+        The row is short or long; the message names the line.
+    """
+    if len(cells) != n_columns:
+        kind = "short" if len(cells) < n_columns else "long"
+        raise input_error(
+            f"{n_columns} cells (one per {per}) on line {line} of {path}",
+            f"{len(cells)} (a {kind} row)",
+            "repair or remove that row (a truncated or hand-edited file?)",
+        )
+
+
+def require_rows(rows: Sequence[object], after: str, path: Path) -> None:
+    """Refuse a file without data rows; ``after`` names what they should follow."""
+    if not rows:
+        raise input_error(
+            f"numeric rows after {after} of {path}",
+            "none",
+            "export the trajectory again",
+        )
 
 
 def parse_numeric_rows(

@@ -16,10 +16,13 @@ import numpy as np
 
 from armrecruit.io._text import (
     CONVENTIONS,
+    check_row_width,
     check_time_increasing,
+    freeze_arrays,
     input_error,
     parse_numeric_rows,
     read_text,
+    require_rows,
     show,
 )
 
@@ -54,10 +57,7 @@ class CsvTable:
     angle_unit: AngleUnit | None
 
     def __post_init__(self) -> None:
-        for key in ("time_s", "data"):
-            array = np.array(getattr(self, key), dtype=np.float64)
-            array.setflags(write=False)
-            object.__setattr__(self, key, array)
+        freeze_arrays(self, "time_s", "data")
 
 
 def _unit_from_suffixes(
@@ -148,21 +148,10 @@ def read_csv(path: str | os.PathLike[str]) -> CsvTable:
     rows: list[list[str]] = []
     line_numbers: list[int] = []
     for (line, _), cells in zip(numbered[1:], parsed[1:], strict=True):
-        if len(cells) != len(columns):
-            kind = "short" if len(cells) < len(columns) else "long"
-            raise input_error(
-                f"{len(columns)} cells (one per column name) on line {line} of {path}",
-                f"{len(cells)} (a {kind} row)",
-                "repair or remove that row (a truncated or hand-edited file?)",
-            )
+        check_row_width(cells, len(columns), line, path, "column name")
         rows.append([cell.strip() for cell in cells])
         line_numbers.append(line)
-    if not rows:
-        raise input_error(
-            f"numeric rows after the header (line {header_line}) of {path}",
-            "none",
-            "export the trajectory again",
-        )
+    require_rows(rows, f"the header (line {header_line})", path)
     values = parse_numeric_rows(rows, line_numbers, columns, path)
     time_column = time_hits[0]
     time_s = np.ascontiguousarray(values[:, time_column])

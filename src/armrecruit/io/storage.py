@@ -30,10 +30,13 @@ import numpy as np
 from armrecruit.errors import InputError
 from armrecruit.io._text import (
     CONVENTIONS,
+    check_row_width,
     check_time_increasing,
+    freeze_arrays,
     input_error,
     parse_numeric_rows,
     read_text,
+    require_rows,
     show,
 )
 
@@ -75,10 +78,7 @@ class StorageTable:
     header: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        for key in ("time_s", "data"):
-            array = np.array(getattr(self, key), dtype=np.float64)
-            array.setflags(write=False)
-            object.__setattr__(self, key, array)
+        freeze_arrays(self, "time_s", "data")
 
 
 def _field(header: dict[str, str], key: str) -> str | None:
@@ -273,21 +273,10 @@ def read_storage(path: str | os.PathLike[str]) -> StorageTable:
         cells = lines[i].split()
         if not cells:
             continue
-        if len(cells) != len(columns):
-            kind = "short" if len(cells) < len(columns) else "long"
-            raise input_error(
-                f"{len(columns)} cells (one per column label) on line {i + 1} of {path}",
-                f"{len(cells)} (a {kind} row)",
-                "repair or remove that row (a truncated or hand-edited file?)",
-            )
+        check_row_width(cells, len(columns), i + 1, path, "column label")
         rows.append(cells)
         line_numbers.append(i + 1)
-    if not rows:
-        raise input_error(
-            f"numeric rows after the column labels (line {label_index + 1}) of {path}",
-            "none",
-            "export the trajectory again",
-        )
+    require_rows(rows, f"the column labels (line {label_index + 1})", path)
     values = parse_numeric_rows(rows, line_numbers, columns, path)
     _check_count(header, "nRows", len(rows), "data rows", path)
     _check_count(header, "nColumns", len(columns), "columns (time included)", path)

@@ -269,6 +269,17 @@ def _primal(A, t, p, lo, hi, gain, nu_out, a_out, u_out):
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def _direction(A, t, i):
+    """Length and unit direction ``(norm, ex, ey)`` of generator ``i`` (zeros if it vanishes)."""
+    gx = A[t, 0, i]
+    gy = A[t, 1, i]
+    norm = math.sqrt(gx * gx + gy * gy)
+    if norm == 0.0:
+        return norm, 0.0, 0.0
+    return norm, gx / norm, gy / norm
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _violation(A, t, b0, b1, lo, hi):
     """``max_n (n . b - h(n))`` over unit test directions; <= 0 iff b is in the zonotope.
 
@@ -295,13 +306,9 @@ def _violation(A, t, b0, b1, lo, hi):
         s1 += abs(A[t, 1, i]) * half
     worst = max(abs(r0) - s0, abs(r1) - s1)
     for i in range(m):
-        gx = A[t, 0, i]
-        gy = A[t, 1, i]
-        norm = math.sqrt(gx * gx + gy * gy)
+        norm, ex, ey = _direction(A, t, i)
         if norm == 0.0:
             continue
-        ex = gx / norm
-        ey = gy / norm
         # normal (-ey, ex) and direction (ex, ey)
         sn = 0.0
         se = 0.0
@@ -336,13 +343,9 @@ def _nearest_edge(A, t, b0, b1, lo, hi):
     best_edge = -1
     best_sign = 1.0
     for i in range(m):
-        gx = A[t, 0, i]
-        gy = A[t, 1, i]
-        norm = math.sqrt(gx * gx + gy * gy)
+        norm, ex, ey = _direction(A, t, i)
         if norm == 0.0:
             continue
-        ex = gx / norm
-        ey = gy / norm
         for sgn in (1.0, -1.0):
             nx = -ey * sgn
             ny = ex * sgn
@@ -394,11 +397,7 @@ def _face_solve(A, t, x0, x1, edge, sgn, p, lo, hi, rtol, a_out, nu_out):
         nu_out[t, 0] = 0.0
         nu_out[t, 1] = 0.0
         return
-    gx = A[t, 0, edge]
-    gy = A[t, 1, edge]
-    norm = math.sqrt(gx * gx + gy * gy)
-    ex = gx / norm
-    ey = gy / norm
+    _, ex, ey = _direction(A, t, edge)
     nx = -ey * sgn
     ny = ex * sgn
     beta = ex * x0 + ey * x1

@@ -18,7 +18,7 @@ in degrees (the report edge). Figures follow the study's numbering where there i
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -28,6 +28,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
+    from armrecruit.io.storage import StorageTable
     from armrecruit.pipeline import AnalysisResult, CaseResult
     from armrecruit.study import ReproductionResult
 
@@ -123,6 +124,17 @@ def _plot_forces(
     ax.grid(alpha=0.3)
 
 
+def _reference_columns(
+    table: StorageTable, labels: Iterable[tuple[str, str]]
+) -> dict[str, np.ndarray]:
+    """The ``(name, label)`` columns of a reference table by name; absent labels skipped."""
+    return {
+        name: np.asarray(table.data[:, table.labels.index(label)])
+        for name, label in labels
+        if label in table.labels
+    }
+
+
 def reference_moment_columns(result: ReproductionResult) -> dict[str, np.ndarray]:
     """OpenSim's inverse-dynamics moments to overlay, per coordinate of the model.
 
@@ -143,11 +155,7 @@ def reference_moment_columns(result: ReproductionResult) -> dict[str, np.ndarray
     if table is None:
         return {}
     names = result.passive.kinematics.names
-    return {
-        name: np.asarray(table.data[:, table.labels.index(label)])
-        for name, label in zip(names, reference_moment_labels(names), strict=True)
-        if label in table.labels
-    }
+    return _reference_columns(table, zip(names, reference_moment_labels(names), strict=True))
 
 
 def reference_force_columns(result: ReproductionResult) -> dict[str, np.ndarray]:
@@ -166,11 +174,7 @@ def reference_force_columns(result: ReproductionResult) -> dict[str, np.ndarray]
     table = result.reference_forces
     if table is None:
         return {}
-    return {
-        name: np.asarray(table.data[:, table.labels.index(name)])
-        for name in result.no_passive.cases[0].muscle_names
-        if name in table.labels
-    }
+    return _reference_columns(table, ((n, n) for n in result.no_passive.cases[0].muscle_names))
 
 
 def figure_captions(result: ReproductionResult) -> dict[str, str]:
