@@ -1,10 +1,9 @@
 """The shipped arm26 geometry fit against OpenSim 4.6 at poses not used in the fit.
 
-Goals (docs/geometry_fit.md): moment-arm RMS <= 0.3 mm and max <= 1 mm, length max <= 0.5 mm.
-Measured exceptions, stated per muscle below: TRIlong next to its wrap switches at shoulder
-112-113 deg (OpenSim's length and moment arm jump several times within 1 deg there). Poses
-inside OpenSim's wrap-solver spikes (recorded in the data file, < 0.15 deg wide) are left out:
-there OpenSim's own value is a solver failure, not the path.
+Goals (docs/geometry_fit.md): moment-arm RMS <= 0.3 mm and max <= 1 mm, length max <= 0.5 mm,
+for all six muscles, including TRIlong across its five wrap switches at shoulder 112-113 deg.
+Poses inside OpenSim's wrap-solver spikes (recorded in the data file, < 0.15 deg wide) are left
+out: there OpenSim's own value is a solver failure, not the path.
 """
 
 from __future__ import annotations
@@ -28,11 +27,8 @@ from armrecruit.opensim_tools.fit_geometry import (
 pytestmark = pytest.mark.opensim
 
 MM = 1e-3
-# (length max, moment-arm RMS, moment-arm max) bounds in m; the goals unless measured worse.
+# (length max, moment-arm RMS, moment-arm max) bounds in m: the goals, for every muscle.
 GOAL = (0.5 * MM, 0.3 * MM, 1.0 * MM)
-# TRIlong: measured 1.13 mm length and 2.1 mm moment-arm maximum at 3000 random poses, all
-# within shoulder 112-113 deg; bound with margin.
-MEASURED = {"TRIlong": (1.5 * MM, 0.3 * MM, 3.0 * MM)}
 
 
 @pytest.fixture(scope="module")
@@ -54,11 +50,26 @@ def test_goals_at_fresh_random_poses(fresh_poses) -> None:
     assert np.all(np.isfinite(truth[~np.any(excluded, axis=1)]))
     assert excluded.sum() <= 3  # spikes cover < 0.3 deg of the 270 deg shoulder range
     errors = surrogate_errors(geometry, q, truth, exclude=excluded)
+    length_max, arm_rms, arm_max = GOAL
     for i, name in enumerate(geometry.muscle_names):
-        length_max, arm_rms, arm_max = MEASURED.get(name, GOAL)
         assert errors["length_max_m"][i] <= length_max, name
         assert np.all(errors["moment_arm_rms_m"][:, i] <= arm_rms), name
         assert np.all(errors["moment_arm_max_m"][:, i] <= arm_max), name
+
+
+def test_trilong_goals_across_its_wrap_switches_at_shoulder_112_113_deg(arm26_osim: Path) -> None:
+    # OpenSim's TRIlong path switches wrap solution five times within shoulder 112.06-113.17
+    # deg and bends sharply within thousandths of a degree of each switch; random poses
+    # rarely land there, so scan the band densely (0.002 deg, off the fit's nodes).
+    sampler = _Sampler(arm26_osim)
+    q1 = np.radians(np.arange(111.5, 113.5, 0.002) + 0.0007)
+    q = np.column_stack([q1, np.full_like(q1, math.radians(37.3))])
+    truth = sampler.sample(q)
+    errors = surrogate_errors(Arm26SurrogateGeometry.from_package_data(), q, truth)
+    length_max, arm_rms, arm_max = GOAL
+    assert errors["length_max_m"][0] <= length_max
+    assert np.all(errors["moment_arm_rms_m"][:, 0] <= arm_rms)
+    assert np.all(errors["moment_arm_max_m"][:, 0] <= arm_max)
 
 
 def test_speed_matches_opensim_path_lengthening_speed(arm26_osim: Path) -> None:

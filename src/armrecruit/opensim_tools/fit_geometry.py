@@ -15,9 +15,11 @@ solutions switch (the length and moment arm jump) and at a few poses the wrap so
    arm jumps;
 2. classifies a group of flagged steps as a *spike* (the values before and after lie on one
    smooth curve: the samples inside are excluded from the fit) or as *breaks* (each located
-   by bisection to ``break_width_rad``);
+   by bisection to ``break_width_rad``), and rescans the first coordinate finely around
+   every break, where the paths bend sharply next to a wrap switch;
 3. fits each muscle piecewise in the first coordinate (pieces between its breaks, a node on
-   each side of every break), and per piece a cubic tensor-product interpolant on the grid;
+   each side of every break, nodes added where a cubic through the nodes misses the scans),
+   and per piece a cubic tensor-product interpolant on the grid;
 4. stores each (muscle, quantity) grid as a truncated SVD, ``f(q1, q2) = sum_k u_k(q1)
    v_k(q2)``, with every ``u_k`` and ``v_k`` a piecewise cubic (``scipy.interpolate.PPoly``)
    on one shared set of breakpoints per coordinate, so that evaluation costs two 1-D
@@ -80,13 +82,20 @@ _SPIKE_LENGTH_M = 5e-5
 _SPIKE_ARM_M = 1e-3
 # Singular values kept until the grid is reproduced within this (m).
 _RANK_TOLERANCE_M = 1e-8
-# Inner nodes closer than this to a piece's end node are dropped (rad, 0.01 deg).
-_NODE_CLEARANCE_RAD = math.radians(0.01)
+# Inner nodes closer than this to a piece's end node are dropped (rad): nodes next to a break
+# are kept, since the paths bend sharply within thousandths of a degree of a wrap switch.
+_NODE_CLEARANCE_RAD = 1e-7
+# Around every break the first coordinate is scanned again, this far either side (rad) ...
+_LOCAL_SCAN_HALF_WIDTH_RAD = math.radians(0.1)
+# ... at this step (rad, 0.001 deg), plus points this far outside the bracket (rad, up to
+# 0.001 deg): the candidate nodes and check points of the refinement next to wrap switches.
+_LOCAL_SCAN_STEP_RAD = math.radians(0.001)
+_LOCAL_SCAN_OFFSETS_RAD = tuple(1e-6 * 2.0**k for k in range(-2, 5))
 # Nodes are added where a piecewise cubic through the nodes misses the fine scan by more
 # than these (m): a tenth of the goals (length 0.5 mm, moment arm 1 mm max).
 _REFINE_LENGTH_M = 2e-5
 _REFINE_ARM_M = 5e-5
-_REFINE_MAX_NODES = 80  # per piece
+_REFINE_MAX_NODES = 200  # per piece
 _INSTALL_HINT = "pip install 'armrecruit[opensim]'"
 
 
@@ -305,6 +314,49 @@ def _find_events(
     return brackets, spikes, scan
 
 
+def _local_scan(
+    sampler: _Sampler,
+    scan_q1: np.ndarray,
+    scan: np.ndarray,
+    brackets: list[list[tuple[float, float]]],
+    q2: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The scan merged with a finer scan around every break (all muscles' brackets).
+
+    Next to a wrap switch OpenSim's TRIlong path bends within thousandths of a degree (its
+    shoulder moment arm rises 2 mm over the last 0.002 deg before the 112.06 deg jump), far
+    below the main scan step; the added points let the refinement place nodes there. Points
+    inside a bracket are left out; the bracket ends (the break nodes) are included.
+    """
+    pairs = sorted(pair for muscle_brackets in brackets for pair in muscle_brackets)
+    if not pairs:
+        return scan_q1, scan
+    points = []
+    offsets = np.arange(
+        -_LOCAL_SCAN_HALF_WIDTH_RAD,
+        _LOCAL_SCAN_HALF_WIDTH_RAD + 0.5 * _LOCAL_SCAN_STEP_RAD,
+        _LOCAL_SCAN_STEP_RAD,
+    )
+    for lo, hi in pairs:
+        points.append(0.5 * (lo + hi) + offsets)
+        points.append([lo, hi])
+        points.append([lo - d for d in _LOCAL_SCAN_OFFSETS_RAD])
+        points.append([hi + d for d in _LOCAL_SCAN_OFFSETS_RAD])
+    q1 = _unique_sorted(np.concatenate([np.ravel(p) for p in points]))
+    q1 = q1[(q1 > scan_q1[0]) & (q1 < scan_q1[-1])]
+    inside = np.zeros(q1.size, dtype=bool)
+    for lo, hi in pairs:
+        inside |= (q1 > lo) & (q1 < hi)
+    # Leave out points on the main scan (to rounding): the splines need distinct nodes.
+    nearest = np.clip(np.searchsorted(scan_q1, q1), 1, scan_q1.size - 1)
+    gap = np.minimum(np.abs(scan_q1[nearest] - q1), np.abs(scan_q1[nearest - 1] - q1))
+    q1 = q1[~inside & (gap > 1e-9)]
+    values = sampler.sample(np.column_stack([q1, np.full_like(q1, q2)]))
+    merged_q1 = np.concatenate([scan_q1, q1])
+    order = np.argsort(merged_q1, kind="stable")
+    return merged_q1[order], np.concatenate([scan, values])[order]
+
+
 def _refine_nodes(
     scan_q1: np.ndarray,
     scan: np.ndarray,
@@ -329,8 +381,11 @@ def _refine_nodes(
         if x.size < 4:
             continue
         chosen = {0, x.size - 1}
-        chosen |= set(np.searchsorted(x, uniform[(uniform > x[0]) & (uniform < x[-1])]))
-        chosen = {min(i, x.size - 1) for i in chosen}
+        # The scan point nearest each uniform node stands in for it.
+        u = uniform[(uniform > x[0]) & (uniform < x[-1])]
+        near = np.clip(np.searchsorted(x, u), 1, x.size - 1)
+        left_closer = np.abs(x[near - 1] - u) < np.abs(x[near] - u)
+        chosen |= {int(i) for i in np.where(left_closer, near - 1, near)}
         for _ in range(_REFINE_MAX_NODES):
             index = np.array(sorted(chosen))
             if index.size < 2:
@@ -415,7 +470,7 @@ def fit_geometry(
     out_path: str | Path,
     grid: tuple[int, int] = DEFAULT_GRID,
     scan_step_rad: float = DEFAULT_SCAN_STEP_RAD,
-    break_width_rad: float = 2e-6,
+    break_width_rad: float = 1e-8,
     n_holdout: int = 400,
     seed: int = 20240601,
 ) -> FitReport:
@@ -435,7 +490,8 @@ def fit_geometry(
     scan_step_rad : float, optional
         Step of the fine scan of the first coordinate that finds jumps and spikes, rad.
     break_width_rad : float, optional
-        Width to which each break is bracketed by bisection, rad.
+        Width to which each break is bracketed by bisection, rad (arm26's breaks sit at the
+        same shoulder angle at every elbow angle to 1e-9 rad).
     n_holdout : int, optional
         Random poses (uniform over the ranges, not on the grid) at which residuals are
         measured.
@@ -476,11 +532,13 @@ def fit_geometry(
     )
     q2_mid = 0.5 * (q_min[1] + q_max[1])
     brackets, spikes, scan = _find_events(sampler, scan_q1, q2_mid, break_width_rad)
+    refine_q1, refine_scan = _local_scan(sampler, scan_q1, scan, brackets, q2_mid)
 
     uniform1 = np.linspace(q_min[0], q_max[0], n1)
     nodes2 = np.linspace(q_min[1], q_max[1], n2)
     candidates = [  # per muscle: uniform nodes and scan points where the paths bend sharply
-        _refine_nodes(scan_q1, scan[:, :, i], uniform1, brackets[i], spikes[i]) for i in range(m)
+        _refine_nodes(refine_q1, refine_scan[:, :, i], uniform1, brackets[i], spikes[i])
+        for i in range(m)
     ]
     extra = [q for muscle_brackets in brackets for pair in muscle_brackets for q in pair]
     nodes1 = np.unique(np.concatenate([*candidates, extra]))
