@@ -215,12 +215,14 @@ def _motion_kwargs(args: argparse.Namespace) -> dict[str, object]:
 def _run_moments(args: argparse.Namespace) -> int:
     from armrecruit.io.results import (
         atomic_output_dir,
+        check_output_destination,
         load_folder_name,
         write_kinematics,
         write_moments,
     )
     from armrecruit.pipeline import compute_joint_moments
 
+    check_output_destination(args.out, inputs=[args.motion])
     result = compute_joint_moments(
         args.motion,
         model=args.model,
@@ -228,7 +230,7 @@ def _run_moments(args: argparse.Namespace) -> int:
         derivatives=args.derivatives,
         **_motion_kwargs(args),
     )
-    with atomic_output_dir(args.out) as staging:
+    with atomic_output_dir(args.out, inputs=[args.motion]) as staging:
         for moments in result.cases:
             folder = staging / load_folder_name(moments.load_kg)
             folder.mkdir()
@@ -262,9 +264,10 @@ def _status_summary(cases: Sequence[CaseResult]) -> str | None:
 
 
 def _run_analyze(args: argparse.Namespace) -> int:
-    from armrecruit.io.results import atomic_output_dir
+    from armrecruit.io.results import atomic_output_dir, check_output_destination
     from armrecruit.pipeline import analyze, write_analysis
 
+    check_output_destination(args.out, inputs=[args.motion])
     result = analyze(
         args.motion,
         model=args.model,
@@ -278,7 +281,7 @@ def _run_analyze(args: argparse.Namespace) -> int:
         accelerations_from=args.accelerations_from,
         **_motion_kwargs(args),
     )
-    with atomic_output_dir(args.out) as staging:
+    with atomic_output_dir(args.out, inputs=[args.motion]) as staging:
         write_analysis(result, staging)
     print(f"{PROG}: wrote {len(result.cases)} load case(s) to {args.out}")
     message = _status_summary(result.cases)

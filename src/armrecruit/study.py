@@ -467,6 +467,11 @@ def reproduce(
     criteria = criteria or RecruitmentCriteria()
     timings: dict[str, float] = {}
     start = time.perf_counter()
+    inputs = [p for p in (motion, reference_moments, reference_forces) if isinstance(p, str | Path)]
+    if out is not None:  # a bad --out fails before any work (checked again when writing)
+        from armrecruit.io.results import check_output_destination
+
+        check_output_destination(out, inputs=inputs)
     sweep_loads = _sweep_loads(fine_sweep_kg)
     # The model and motion are read once; the three analyses share them. The references
     # are checked against the model's coordinates and muscles before anything is solved.
@@ -557,7 +562,7 @@ def reproduce(
     if out is None:
         timings["total"] = time.perf_counter() - start
         return replace(result, timings_s=MappingProxyType(dict(timings)))
-    files = _write(result, Path(out), timings, start=start, say=say, figures=figures)
+    files = _write(result, Path(out), timings, start=start, say=say, figures=figures, inputs=inputs)
     timings["total"] = time.perf_counter() - start
     say(f"wrote {len(files)} files to {out} in {timings['total']:.1f} s")
     return replace(result, timings_s=MappingProxyType(dict(timings)), files=tuple(files))
@@ -571,6 +576,7 @@ def _write(
     start: float,
     say: Progress,
     figures: bool,
+    inputs: Sequence[str | Path | None],
 ) -> list[Path]:
     from armrecruit.analysis.comparison import TABLE2_COLUMNS
     from armrecruit.analysis.findings import FINDING_COLUMNS
@@ -584,7 +590,7 @@ def _write(
     from armrecruit.pipeline import write_analysis
 
     written: list[Path] = []
-    with atomic_output_dir(out) as staging:
+    with atomic_output_dir(out, inputs=inputs) as staging:
         tick = time.perf_counter()
         written += write_analysis(result.passive, staging, subfolder="passive")
         written += write_analysis(result.no_passive, staging, subfolder="no_passive")

@@ -252,3 +252,17 @@ def test_other_commands_reject_bad_input_in_one_line(
     _single_error_line(capsys)
     assert not (tmp_path / "out").exists()
     assert not any(p.name.startswith(".out") for p in tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("command", ["moments", "analyze", "reproduce"])
+def test_an_input_inside_the_output_folder_is_refused(
+    command: str, tmp_path: Path, arm26_motion: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    assert main(["moments", "--out", str(out)]) == 0  # a previous output folder
+    motion = out / "my_motion.mot"
+    motion.write_bytes(arm26_motion.read_bytes())
+    motion_args = ["--motion", str(motion), "--quiet"] if command == "reproduce" else [str(motion)]
+    assert main([command, *motion_args, "--out", str(out)]) == 2
+    assert "inside" in _single_error_line(capsys)
+    assert motion.read_bytes() == arm26_motion.read_bytes()  # the user's file survives

@@ -29,6 +29,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = [
     "OUTPUT_MARKER",
     "atomic_output_dir",
+    "check_output_destination",
     "load_folder_name",
     "write_csv",
     "write_frame_status",
@@ -48,8 +49,27 @@ def load_folder_name(load_kg: float) -> str:
 OUTPUT_MARKER = ".armrecruit-output"
 
 
-def _check_destination(destination: Path) -> None:
-    """Refuse destinations that a run must not replace (see :func:`atomic_output_dir`)."""
+def check_output_destination(
+    destination: str | Path, *, inputs: Iterable[str | Path | None] = ()
+) -> None:
+    """Refuse an output folder that a run must not replace (see :func:`atomic_output_dir`).
+
+    Call it before the work starts, so bad ``--out`` fails fast; :func:`atomic_output_dir`
+    checks again.
+
+    Parameters
+    ----------
+    destination : path
+        The ``--out`` folder.
+    inputs : iterable of path or None
+        The run's input files; none may lie inside ``destination``, which is replaced whole.
+
+    Raises
+    ------
+    InputError
+        See :func:`atomic_output_dir`.
+    """
+    destination = Path(destination)
     if destination.exists() and not destination.is_dir():
         raise InputError(
             f"expected an output folder; found a file at {destination}; "
@@ -70,10 +90,20 @@ def _check_destination(destination: Path) -> None:
             "found a folder with other files (armrecruit replaces its output folder "
             "whole); fix: pass --out with a new folder"
         )
+    resolved_out = destination.resolve()
+    for item in inputs:
+        if item is not None and resolved_out in Path(item).resolve().parents:
+            raise InputError(
+                f"expected input files outside the output folder {destination} (it is "
+                f"replaced whole); found {item} inside it; fix: move the file or pass "
+                "another --out"
+            )
 
 
 @contextmanager
-def atomic_output_dir(destination: str | Path) -> Iterator[Path]:
+def atomic_output_dir(
+    destination: str | Path, *, inputs: Iterable[str | Path | None] = ()
+) -> Iterator[Path]:
     """Yield a temporary folder that replaces ``destination`` only if the block succeeds.
 
     The folder is staged beside ``destination`` and renamed into place at the end, so a
@@ -81,14 +111,22 @@ def atomic_output_dir(destination: str | Path) -> Iterator[Path]:
     ``destination`` is replaced only if it is empty or holds :data:`OUTPUT_MARKER` (it is a
     previous armrecruit output); a folder of anything else is refused.
 
+    Parameters
+    ----------
+    destination : path
+        The ``--out`` folder.
+    inputs : iterable of path or None
+        The run's input files, which must not lie inside ``destination``.
+
     Raises
     ------
     InputError
         When ``destination`` is a file, the working folder or one of its parents, a folder
-        of files armrecruit did not write, or its parent cannot be created.
+        of files armrecruit did not write, holds one of ``inputs``, or its parent cannot
+        be created.
     """
     destination = Path(destination)
-    _check_destination(destination)
+    check_output_destination(destination, inputs=inputs)
     try:
         destination.parent.mkdir(parents=True, exist_ok=True)
     except OSError as error:
