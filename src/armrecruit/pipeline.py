@@ -28,6 +28,7 @@ from armrecruit.errors import InputError
 from armrecruit.io.builtin import default_trajectory
 from armrecruit.io.trajectory import Trajectory, read_trajectory
 from armrecruit.kinematics.derivatives import Kinematics, compute_kinematics
+from armrecruit.model.checks import warn_outside_ranges
 from armrecruit.model.model import ArmModel, load_model
 from armrecruit.muscles.force import ForceCapacity
 from armrecruit.muscles.geometry import GeometryState
@@ -154,8 +155,6 @@ def prepare_kinematics(
             names=tuple(model.coordinates),
             source=trajectory.source,
         )
-    from armrecruit.model.checks import warn_outside_ranges
-
     warn_outside_ranges(model, selected)
     return compute_kinematics(
         selected,
@@ -278,6 +277,26 @@ class CaseResult:
     @property
     def muscle_names(self) -> tuple[str, ...]:
         return self.optimization.muscle_names
+
+    @property
+    def moment_n_m(self) -> np.ndarray:
+        """Joint moments from inverse dynamics (N m), shape (n, k)."""
+        return self.moments.moment_n_m
+
+    @property
+    def muscle_force_n(self) -> np.ndarray:
+        """Muscle forces along the tendon, active + passive (N), shape (n, m)."""
+        return self.optimization.muscle_force_n
+
+    @property
+    def activation(self) -> np.ndarray:
+        """Muscle activations, shape (n, m)."""
+        return self.optimization.activation
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """Per frame: could the muscles produce the moments (or reserves were used)? (n,)"""
+        return self.optimization.feasible
 
     @property
     def infeasible_frames(self) -> np.ndarray:

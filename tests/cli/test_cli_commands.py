@@ -132,3 +132,13 @@ def test_help_and_version_exit_0(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["--version"]) == 0
     assert "armrecruit" in capsys.readouterr().out
     assert main(["analyze", "--help"]) == 0
+
+
+def test_case_result_exposes_the_per_case_arrays() -> None:
+    import armrecruit
+
+    case = armrecruit.analyze(loads_kg=(2.0,)).case(2.0)
+    np.testing.assert_array_equal(case.muscle_force_n, case.optimization.muscle_force_n)
+    np.testing.assert_array_equal(case.activation, case.optimization.activation)
+    np.testing.assert_array_equal(case.moment_n_m, case.moments.moment_n_m)
+    assert case.feasible.shape == case.time_s.shape and case.feasible.all()
