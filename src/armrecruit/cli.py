@@ -52,14 +52,8 @@ def _column_map(items: Sequence[str] | None) -> dict[str, str] | None:
     return mapping
 
 
-def _add_motion_options(parser: argparse.ArgumentParser, *, positional: bool = True) -> None:
-    if positional:
-        parser.add_argument(
-            "motion",
-            nargs="?",
-            type=Path,
-            help="motion file (.mot, .sto, .csv); default: built-in elbow flexion 0-90 deg in 1 s",
-        )
+def _add_file_options(parser: argparse.ArgumentParser) -> None:
+    """How to read a motion file: its angle unit and column renaming."""
     parser.add_argument(
         "--angle-unit", choices=("deg", "rad"), help="unit of a file that does not state it"
     )
@@ -69,6 +63,17 @@ def _add_motion_options(parser: argparse.ArgumentParser, *, positional: bool = T
         metavar="FILE_COLUMN=COORDINATE",
         help="rename a motion column to a model coordinate (repeatable)",
     )
+
+
+def _add_motion_options(parser: argparse.ArgumentParser) -> None:
+    """The optional motion file and how to read, filter and differentiate it."""
+    parser.add_argument(
+        "motion",
+        nargs="?",
+        type=Path,
+        help="motion file (.mot, .sto, .csv); default: built-in elbow flexion 0-90 deg in 1 s",
+    )
+    _add_file_options(parser)
     parser.add_argument("--lowpass-hz", type=float, help="OpenSim-style low-pass cut-off (Hz)")
     parser.add_argument(
         "--derivatives",
@@ -157,20 +162,12 @@ def _build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument(
         "--motion", type=Path, help="motion file (default: built-in elbow flexion)"
     )
-    reproduce.add_argument(
-        "--angle-unit", choices=("deg", "rad"), help="unit of a file that does not state it"
-    )
-    reproduce.add_argument(
-        "--map",
-        action="append",
-        metavar="FILE_COLUMN=COORDINATE",
-        help="rename a motion column to a model coordinate (repeatable)",
-    )
+    _add_file_options(reproduce)
     reproduce.add_argument(
         "--model", default="paper", help="paper, arm26 or a model .toml (default paper)"
     )
     _add_load_options(reproduce, (0.0, 2.0, 3.0, 5.0, 8.0))
-    reproduce.add_argument("--lowpass-hz", type=float)
+    reproduce.add_argument("--lowpass-hz", type=float, help="OpenSim-style low-pass cut-off (Hz)")
     reproduce.add_argument(
         "--reference-moments", type=Path, help="OpenSim inverse-dynamics .sto to overlay"
     )
