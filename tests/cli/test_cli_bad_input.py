@@ -55,6 +55,8 @@ def _missing_mass(text: str) -> str:
 
 CASES: dict[str, Callable[[Path], list[str]]] = {
     "missing file": lambda d: ["moments", str(d / "nope.mot")],
+    "a folder": lambda d: ["moments", str(d)],
+    "unknown suffix": lambda d: ["moments", str(_write(d, "arm26.osim", "<OpenSimDocument/>"))],
     "empty file": lambda d: ["moments", str(_write(d, "empty.mot", ""))],
     "binary file": lambda d: ["moments", str(_write(d, "bin.mot", bytes(range(256)) * 4))],
     "no endheader": lambda d: [

@@ -183,9 +183,13 @@ def _read_table(
         csv_table = read_csv(path)
         how = f"column suffix _{csv_table.angle_unit}"
         return csv_table.time_s, csv_table.data, csv_table.labels, csv_table.angle_unit, how
+    if path.is_dir():
+        found = f"a folder at {path}"
+    else:
+        found = f"{path} with suffix {show(path.suffix) if path.suffix else 'none'}"
     raise input_error(
-        f"a trajectory file ending in .mot, .sto or .csv, got {path}",
-        f"suffix {show(path.suffix) if path.suffix else 'none'}",
+        "a trajectory file ending in .mot, .sto or .csv",
+        found,
         "export the motion as an OpenSim .mot/.sto or a CSV file",
     )
 
