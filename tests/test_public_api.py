@@ -40,7 +40,6 @@ def test_import_loads_no_plotting_dataframe_or_opensim_library() -> None:
 def test_errors_inherit_builtins() -> None:
     assert issubclass(armrecruit.InputError, ValueError)
     assert issubclass(armrecruit.ModelError, armrecruit.InputError)
-    assert issubclass(armrecruit.ConvergenceError, RuntimeError)
     assert issubclass(armrecruit.OptionalDependencyError, ImportError)
 
 

@@ -12,7 +12,6 @@ from typing import TYPE_CHECKING, Any
 from armrecruit.errors import (
     ArmRecruitError,
     ArmRecruitWarning,
-    ConvergenceError,
     InputError,
     ModelError,
     OptionalDependencyError,
@@ -46,7 +45,6 @@ __all__ = [
     "ArmRecruitError",
     "ArmRecruitWarning",
     "CaseResult",
-    "ConvergenceError",
     "InputError",
     "JointMoments",
     "Kinematics",

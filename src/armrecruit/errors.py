@@ -13,7 +13,6 @@ from __future__ import annotations
 __all__ = [
     "ArmRecruitError",
     "ArmRecruitWarning",
-    "ConvergenceError",
     "InputError",
     "ModelError",
     "OptionalDependencyError",
@@ -31,10 +30,6 @@ class InputError(ArmRecruitError, ValueError):
 
 class ModelError(InputError):
     """A model file or preset is missing a field or holds an impossible value."""
-
-
-class ConvergenceError(ArmRecruitError, RuntimeError):
-    """A numerical method did not reach its tolerance (a defect, never bad input)."""
 
 
 class OptionalDependencyError(ArmRecruitError, ImportError):

@@ -3,7 +3,7 @@
 The regression instances were found by running the kernel over seeded batches of
 ``_instances.py`` (p = 3 with reserves: 6 stalled frames in 1,000,000 ``random_problem``
 frames; p = 1.5 just inside a vertex: ~0.4 % of ``near_boundary_problem`` frames). Before
-the fallback each of them made :func:`solve_activations` raise ``ConvergenceError``.
+the fallback each of them made :func:`solve_activations` give up with an exception.
 """
 
 from __future__ import annotations
