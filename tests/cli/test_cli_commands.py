@@ -54,7 +54,9 @@ def test_moments_on_the_tutorial_file_matches_the_python_api(
     out = tmp_path / "m"
     assert main(["moments", str(arm26_motion), "--lowpass-hz", "6", "--out", str(out)]) == 0
     written = read_storage(out / "load_0kg" / "joint_moments.sto")
-    api = armrecruit.compute_joint_moments(arm26_motion, model="arm26", lowpass_hz=6.0)
+    # the tutorial motion dips to -0.054 deg at frame 0, just outside arm26's 0..130 deg
+    with pytest.warns(armrecruit.RangeWarning, match="frames 0"):
+        api = armrecruit.compute_joint_moments(arm26_motion, model="arm26", lowpass_hz=6.0)
     np.testing.assert_allclose(written.data, api.cases[0].moment_n_m, rtol=1e-9, atol=1e-9)
 
 
