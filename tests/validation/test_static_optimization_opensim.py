@@ -63,6 +63,9 @@ def opensim_runs(
             use_muscle_physiology=physiology,
             load_kg=load,
             reserves_n_m=reserves,
+            # IPOPT runs every infeasible frame to the iteration limit (about 3.5 s per
+            # frame at 1000): OpenSim's own default of 100 fails the same frames.
+            max_iterations=1000 if reserves is not None or load == 0.0 else 100,
         )
     return runs
 
