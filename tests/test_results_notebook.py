@@ -176,3 +176,11 @@ def test_reproduction_and_assist_results_plot() -> None:
     np.testing.assert_array_equal(ax.lines[0].get_ydata(), case.assist_n_m[:, 0])
     assert len(sized.plot_activations(0.0, 0.5).lines) == 7
     assert len(sized.plot_forces().lines) == 7
+
+
+def test_a_missing_case_lists_the_cases_solved() -> None:
+    import armrecruit
+
+    result = armrecruit.analyze(loads_kg=(0.0, 2.0))
+    with pytest.raises(KeyError, match=r"7 kg.*the cases solved: 0 kg, 2 kg"):
+        result.case(7.0)

@@ -20,6 +20,7 @@ from typing import Any
 from armrecruit.cli_options import (
     add_file_options,
     add_load_options,
+    add_model_option,
     add_motion_options,
     add_muscle_options,
     column_map,
@@ -41,6 +42,17 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         raise InputError(f"{message}; fix: see '{self.prog} --help'")
 
+    def parse_args(self, args=None, namespace=None):  # type: ignore[no-untyped-def,override]
+        """As argparse, but arguments left over are reported with the help of the
+        subcommand they were given to (``armrecruit analyze --help``)."""
+        parsed, extras = self.parse_known_args(args, namespace)
+        if extras:
+            prog = getattr(parsed, "subcommand_prog", self.prog)
+            raise InputError(
+                f"unrecognized arguments: {' '.join(extras)}; fix: see '{prog} --help'"
+            )
+        return parsed
+
 
 def _add_inspect(sub: Any) -> None:
     inspect = sub.add_parser("inspect", help="describe a motion file")
@@ -49,17 +61,10 @@ def _add_inspect(sub: Any) -> None:
     inspect.set_defaults(run=_run_inspect)
 
 
-def _add_model_option(parser: argparse.ArgumentParser, default: str) -> None:
-    others = "paper" if default == "arm26" else "arm26"
-    parser.add_argument(
-        "--model", default=default, help=f"{default}, {others} or a model .toml (default {default})"
-    )
-
-
 def _add_moments(sub: Any) -> None:
     moments = sub.add_parser("moments", help="kinematics and joint moments for each hand load")
     add_motion_options(moments)
-    _add_model_option(moments, "arm26")
+    add_model_option(moments, "arm26")
     add_load_options(moments, (0.0,))
     moments.add_argument("--out", type=Path, required=True, help="output folder")
     moments.set_defaults(run=_run_moments)
@@ -68,7 +73,7 @@ def _add_moments(sub: Any) -> None:
 def _add_analyze(sub: Any) -> None:
     analyze = sub.add_parser("analyze", help="muscle forces and activations (static optimization)")
     add_motion_options(analyze)
-    _add_model_option(analyze, "paper")
+    add_model_option(analyze, "paper")
     add_load_options(analyze, (0.0,))
     add_muscle_options(analyze)
     analyze.add_argument("--out", type=Path, required=True, help="output folder")
@@ -96,7 +101,7 @@ def _add_reproduce(sub: Any) -> None:
         "--motion", type=Path, help="motion file (default: built-in elbow flexion)"
     )
     add_file_options(reproduce)
-    _add_model_option(reproduce, "paper")
+    add_model_option(reproduce, "paper")
     add_load_options(reproduce, STUDY_LOADS_KG)
     reproduce.add_argument("--lowpass-hz", type=float, help="OpenSim-style low-pass cut-off (Hz)")
     reproduce.add_argument(
@@ -134,6 +139,8 @@ def _build_parser() -> argparse.ArgumentParser:
     add_stream_parser(sub)
     add_uncertainty_parsers(sub)
     add_fit_geometry_parser(sub).set_defaults(run=_run_fit_geometry)
+    for subparser in sub.choices.values():
+        subparser.set_defaults(subcommand_prog=subparser.prog)
     return parser
 
 

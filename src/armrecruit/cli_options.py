@@ -18,12 +18,25 @@ from armrecruit.settings import AnalysisSettings
 __all__ = [
     "add_file_options",
     "add_load_options",
+    "add_model_option",
     "add_motion_options",
     "add_muscle_options",
     "column_map",
     "fixed_coordinates",
     "settings_from_args",
 ]
+
+
+def add_model_option(parser: argparse.ArgumentParser, default: str = "paper") -> None:
+    """``--model``: a preset name (every one in
+    :data:`armrecruit.model.model.PRESETS`) or a model ``.toml``."""
+    from armrecruit.model.model import PRESETS
+
+    parser.add_argument(
+        "--model",
+        default=default,
+        help=f"a preset ({', '.join(PRESETS)}) or a model .toml (default {default})",
+    )
 
 
 def column_map(items: Sequence[str] | None) -> dict[str, str] | None:

@@ -372,7 +372,12 @@ class AnalysisResult:
                 passive is None or case.passive == passive
             ):
                 return case
-        raise KeyError(f"no case with load {load_kg:g} kg (passive={passive})")
+        solved = ", ".join(
+            f"{case.load_kg:g} kg" + ("" if case.passive else " (no passive)")
+            for case in self.cases
+        )
+        wanted = f"{load_kg:g} kg" + ("" if passive is None else f" (passive={passive})")
+        raise KeyError(f"no case with load {wanted}; the cases solved: {solved or 'none'}")
 
     def status_text(self) -> str | None:
         """One line on the frames that are not valid solutions, or None when all are."""

@@ -76,6 +76,7 @@ def test_radians_declared_as_degrees_warn_once(tmp_path: Path) -> None:
         read_trajectory(path)
     units = [w for w in caught if issubclass(w.category, UnitWarning)]
     assert len(units) == 1 and "looks like radians" in str(units[0].message)
+    assert "--angle-unit rad" in str(units[0].message)  # the CLI's way to say it
     assert "\n" not in str(units[0].message)
     with warnings.catch_warnings():
         warnings.simplefilter("error", UnitWarning)
@@ -85,7 +86,8 @@ def test_radians_declared_as_degrees_warn_once(tmp_path: Path) -> None:
 def test_degrees_declared_as_radians_are_refused(tmp_path: Path) -> None:
     path = _csv(tmp_path, "time,elbow_rad,shoulder_rad")
     with pytest.raises(
-        InputError, match=r"found 90.0 in column 'elbow_rad', which looks like degrees"
+        InputError,
+        match=r"found 90.0 in column 'elbow_rad', which looks like degrees.*--angle-unit deg",
     ):
         read_trajectory(path)
     path.write_text("time,elbow\n0,0\n0.1,6.28\n")

@@ -16,6 +16,7 @@ from typing import Any
 
 from armrecruit.cli_options import (
     add_load_options,
+    add_model_option,
     add_motion_options,
     add_muscle_options,
     column_map,
@@ -80,9 +81,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="size an assistive joint torque (exoskeleton), or evaluate a device's",
     )
     add_motion_options(parser)
-    parser.add_argument(
-        "--model", default="paper", help="paper, arm26 or a model .toml (default paper)"
-    )
+    add_model_option(parser)
     add_load_options(parser, (0.0,))
     add_muscle_options(parser)
     _add_assist_options(parser)

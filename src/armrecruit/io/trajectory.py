@@ -309,13 +309,13 @@ def _check_plausible_units(table: _Table, unit: AngleUnit, path: Path) -> None:
         raise input_error(
             f"angles in radians (|angle| <= 2 pi) in {path}",
             f"{number(largest)} in column {show(table.written[column])}, which looks like degrees",
-            "state degrees (inDegrees=yes, a _deg suffix or angle_unit='deg')",
+            "state degrees (inDegrees=yes, a _deg suffix, --angle-unit deg or angle_unit='deg')",
         )
     if unit == "deg" and largest <= DEGREES_LOOK_LIKE_RADIANS:
         warnings.warn(
             f"{path}: every angle stays within {DEGREES_LOOK_LIKE_RADIANS:g} deg in magnitude "
             f"(largest {largest:.3g}), which looks like radians read as degrees; if so, state "
-            "radians (inDegrees=no, a _rad suffix or angle_unit='rad')",
+            "radians (inDegrees=no, a _rad suffix, --angle-unit rad or angle_unit='rad')",
             UnitWarning,
             stacklevel=3,
         )

@@ -30,6 +30,7 @@ import sys
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TextIO
 
+from armrecruit.cli_options import add_model_option
 from armrecruit.errors import InputError, OptionalDependencyError
 
 __all__ = ["add_parser", "main", "run"]
@@ -42,7 +43,7 @@ _SUFFIXES = {"_deg": "deg", "_rad": "rad"}
 
 def _configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     add = parser.add_argument
-    add("--model", default="paper", help="paper, arm26 or a model .toml (default paper)")
+    add_model_option(parser)
     add("--load-kg", type=float, default=0.0, help="hand load in kg (default 0)")
     add("--filter", default="causal", metavar="SPEC", help=(
         "causal filter: causal[:butterworth,cutoff_hz=F,order=N] (default: 2nd order, "

@@ -15,6 +15,7 @@ from typing import Any
 
 from armrecruit.cli_options import (
     add_load_options,
+    add_model_option,
     add_motion_options,
     add_muscle_options,
     column_map,
@@ -31,9 +32,7 @@ PROG = "armrecruit"
 def _motion_options(parser: argparse.ArgumentParser) -> None:
     """The motion and solver options of ``armrecruit analyze`` (:mod:`armrecruit.cli_options`)."""
     add_motion_options(parser)
-    parser.add_argument(
-        "--model", default="paper", help="paper, arm26 or a model .toml (default paper)"
-    )
+    add_model_option(parser)
     add_load_options(parser, (0.0,))
     add_muscle_options(parser)
 
@@ -61,7 +60,19 @@ def add_parsers(subparsers: Any) -> None:
     unc.add_argument("--out", type=Path, required=True, help="output folder")
     unc.set_defaults(run=run_uncertainty)
 
-    batch = subparsers.add_parser("batch", help="run every trial of a manifest CSV (a cohort)")
+    batch = subparsers.add_parser(
+        "batch",
+        help="run every trial of a manifest CSV (a cohort)",
+        description=(
+            "Run every trial of a manifest CSV. Required columns: trial, motion, model, "
+            "load_kg (one row per trial; load_kg is one load or several separated by ';', "
+            "an empty motion is the built-in elbow flexion, paths are relative to the "
+            "manifest's folder). Optional columns, the options of "
+            "'armrecruit analyze' under the same names (an empty cell takes the default): "
+            "passive, ideal_muscles (true/false), min_activation, exponent, reserves_n_m, "
+            "lowpass_hz (numbers), angle_unit (deg/rad), derivatives, accelerations_from."
+        ),
+    )
     batch.add_argument("manifest", type=Path, help="CSV: trial, motion, model, load_kg, ...")
     batch.add_argument("--out", type=Path, required=True, help="output folder")
     batch.set_defaults(run=run_batch)
