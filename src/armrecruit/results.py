@@ -36,6 +36,7 @@ __all__ = [
     "AnalysisResult",
     "CaseResult",
     "MomentsResult",
+    "case_label",
     "find_load",
     "frames_text",
     "summarize_cases",
@@ -50,9 +51,14 @@ def find_load(loads_kg: Sequence[float], load_kg: float) -> int:
     raise KeyError(f"no case with load {load_kg:g} kg; loads: {[f'{x:g}' for x in loads_kg]}")
 
 
-def frames_text(load_kg: float, passive: bool, time_s: np.ndarray, frames: np.ndarray) -> str:
-    """``"5 kg: 3 frames, t = 0.983 s to 1 s"``: a case's flagged frames, in one phrase."""
-    label = f"{load_kg:g} kg" + ("" if passive else " (no passive)")
+def case_label(load_kg: float, passive: bool = True) -> str:
+    """``"5 kg"``, or ``"5 kg (no passive)"``: how messages name a load case."""
+    return f"{load_kg:g} kg" + ("" if passive else " (no passive)")
+
+
+def frames_text(label: str, time_s: np.ndarray, frames: np.ndarray) -> str:
+    """``"5 kg: 3 frames, t = 0.983 s to 1 s"``: a case's flagged frames, in one phrase
+    (``label`` names the case, e.g. :func:`case_label`); every command says it this way."""
     if frames.size == 0:
         return f"{label}: no frames"
     first, last = float(time_s[frames[0]]), float(time_s[frames[-1]])
@@ -382,12 +388,12 @@ class AnalysisResult:
     def status_text(self) -> str | None:
         """One line on the frames that are not valid solutions, or None when all are."""
         infeasible = [
-            frames_text(c.load_kg, c.passive, c.time_s, c.infeasible_frames)
+            frames_text(case_label(c.load_kg, c.passive), c.time_s, c.infeasible_frames)
             for c in self.cases
             if c.infeasible_frames.size
         ]
         unconverged = [
-            frames_text(c.load_kg, c.passive, c.time_s, c.unconverged_frames)
+            frames_text(case_label(c.load_kg, c.passive), c.time_s, c.unconverged_frames)
             for c in self.cases
             if c.unconverged_frames.size
         ]

@@ -73,9 +73,15 @@ def test_infeasible_frames_exit_1(tmp_path: Path, capsys: pytest.CaptureFixture)
     out = tmp_path / "out"
     argv = ["assist", "--joints", ELBOW, "--load-kg", "5", "--max-activation", "0.5"]
     assert run_cli([*argv, "--gravity-compensation", "1", "--out", str(out)]) == 1
-    assert "infeasible frames" in capsys.readouterr().err
+    err = capsys.readouterr().err
     status = _rows(out / "max_activation_0.5" / "load_5kg" / "frame_status.csv")
-    assert any(row["feasible"] == "false" for row in status)
+    flagged = [row for row in status if row["feasible"] == "false"]
+    assert flagged
+    # the phrase analyze uses too (results.frames_text), on one line
+    assert [line for line in err.splitlines() if "infeasible" in line] == [err.splitlines()[-1]]
+    first, last = float(flagged[0]["time"]), float(flagged[-1]["time"])
+    span = f"t = {first:.4g} s" if len(flagged) == 1 else f"t = {first:.4g} s to {last:.4g} s"
+    assert f"5 kg at A = 0.5: {len(flagged)} frame" in err and span in err
 
 
 @pytest.mark.parametrize(

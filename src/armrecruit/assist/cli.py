@@ -91,15 +91,17 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def _status_line(result: Any) -> str | None:
     """One line on the infeasible frames of each case, or None when all are feasible."""
-    parts = []
-    for case in result.cases:
-        frames = case.infeasible_frames
-        if frames.size:
-            time_s = case.time_s[frames]
-            parts.append(
-                f"{case.load_kg:g} kg at A = {case.max_activation:g}: {frames.size} frames, "
-                f"t = {time_s[0]:.3f}-{time_s[-1]:.3f} s"
-            )
+    from armrecruit.results import frames_text
+
+    parts = [
+        frames_text(
+            f"{case.load_kg:g} kg at A = {case.max_activation:g}",
+            case.time_s,
+            case.infeasible_frames,
+        )
+        for case in result.cases
+        if case.infeasible_frames.size
+    ]
     if not parts:
         return None
     return (
