@@ -10,12 +10,18 @@ Large runs (more than :data:`STACKED_MAX_FRAMES` frames over all cases, issue 14
 files") are not stacked: each case is solved against the same geometry and capacity arrays, in
 blocks of :data:`BLOCK_FRAMES` frames written into the case's own result arrays. Frames are
 independent in every solve path, so this gives bitwise the same answer as the stacked solve
-without copying the per-frame geometry once per case or holding full-size temporaries.
+without copying the per-frame geometry once per case or holding full-size temporaries. A
+motion of more than :data:`STACKED_MAX_FRAMES` frames also has its muscle geometry and force
+capacity evaluated in blocks of :data:`BLOCK_FRAMES` frames (elementwise per frame: bitwise
+the one evaluation), without the full-length temporaries of the polynomials and curves; if
+a block warns (an angle outside a fitted range), the motion is evaluated whole instead, so
+the run gives the one warning, about the whole motion, as before.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import warnings
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import fields, replace
 
 import numpy as np
@@ -25,6 +31,8 @@ from armrecruit.dynamics.inverse import JointMoments
 from armrecruit.errors import InputError
 from armrecruit.kinematics.derivatives import Kinematics
 from armrecruit.muscles.force import ForceCapacity
+from armrecruit.muscles.geometry import GeometryState
+from armrecruit.muscles.muscle_set import MuscleSet
 from armrecruit.optimization.static import (
     StaticOptimizationResult,
     TorqueActuators,
@@ -133,12 +141,7 @@ def solve_cases(
             f"expected one target of {n_frames} frames per load case; found "
             f"{[t.shape for t in targets]}; fix: compute the moments on the motion's frames"
         )
-    geometry, capacity = muscles.evaluate(
-        kinematics.q_rad,
-        kinematics.qd_rad_s,
-        passive=settings.passive,
-        ideal=settings.ideal_muscles,
-    )
+    geometry, capacity = _evaluate_muscles(muscles, kinematics, settings)
     if capacity_map is not None:
         capacity = capacity_map(capacity)
     names, moment_arm, targets = _enforced(
@@ -166,6 +169,62 @@ def solve_cases(
         )
         for joint_moments, optimization in zip(moments, solved, strict=True)
     )
+
+
+def _evaluate_muscles(
+    muscles: MuscleSet, kinematics: Kinematics, settings: AnalysisSettings
+) -> tuple[GeometryState, ForceCapacity]:
+    """Geometry and force capacity of the motion: whole, or (large runs) in blocks of frames."""
+    q, qd = kinematics.q_rad, kinematics.qd_rad_s
+    options = {"passive": settings.passive, "ideal": settings.ideal_muscles}
+    if len(q) > STACKED_MAX_FRAMES:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            joined = _evaluate_in_blocks(muscles, q, qd, options, caught)
+        if joined is not None:
+            return joined
+    return muscles.evaluate(q, qd, **options)
+
+
+def _evaluate_in_blocks(
+    muscles: MuscleSet, q: np.ndarray, qd: np.ndarray, options: dict, caught: list
+) -> tuple[GeometryState, ForceCapacity] | None:
+    """:meth:`MuscleSet.evaluate` block by block, each block copied into full-length arrays;
+    None as soon as a block has warned (``caught``, recorded by the caller, is not empty)."""
+    n_frames = len(q)
+    first: tuple[GeometryState, ForceCapacity] | None = None
+    full: tuple[dict[str, np.ndarray], dict[str, np.ndarray]] = ({}, {})
+    for rows in _blocks(n_frames):
+        part = muscles.evaluate(q[rows], qd[rows], **options)
+        if caught:
+            return None
+        first = part if first is None else first
+        for into, values in zip(full, part, strict=True):
+            _copy_rows(into, values, rows, n_frames)
+    assert first is not None  # n_frames > STACKED_MAX_FRAMES > 0
+    return replace(first[0], **full[0]), replace(first[1], **full[1])
+
+
+def _blocks(n_frames: int) -> Iterator[slice]:
+    """Consecutive blocks of :data:`BLOCK_FRAMES` frames (the last one shorter)."""
+    for start in range(0, n_frames, BLOCK_FRAMES):
+        yield slice(start, min(start + BLOCK_FRAMES, n_frames))
+
+
+def _copy_rows(full: dict[str, np.ndarray], part: object, rows: slice, n_frames: int) -> None:
+    """Copy the array fields of ``part`` (a frozen dataclass of one block of frames, time on
+    axis 0) into ``full[name]`` at ``rows``; the full-length arrays are allocated on the first
+    call (``full`` empty)."""
+    if not full:
+        full.update(
+            {
+                f.name: np.empty((n_frames, *value.shape[1:]), dtype=value.dtype)
+                for f in fields(part)  # type: ignore[arg-type]
+                if isinstance(value := getattr(part, f.name), np.ndarray)
+            }
+        )
+    for name, values in full.items():
+        values[rows] = getattr(part, name)
 
 
 def _solve_all(
@@ -198,19 +257,11 @@ def _solve_in_blocks(
     n_frames = len(target)
     first: StaticOptimizationResult | None = None
     full: dict[str, np.ndarray] = {}
-    for start in range(0, n_frames, BLOCK_FRAMES):
-        rows = slice(start, min(start + BLOCK_FRAMES, n_frames))
+    for rows in _blocks(n_frames):
         part = solve_static_optimization(
             *(array[rows] for array in arrays), target[rows], **options
         )
-        if first is None:
-            first = part
-            full = {
-                f.name: np.empty((n_frames, *value.shape[1:]), dtype=value.dtype)
-                for f in fields(part)
-                if isinstance(value := getattr(part, f.name), np.ndarray)
-            }
-        for name, values in full.items():
-            values[rows] = getattr(part, name)
+        first = part if first is None else first
+        _copy_rows(full, part, rows, n_frames)
     assert first is not None  # n_frames > 0: the caller checked the targets' shapes
     return replace(first, **full)
