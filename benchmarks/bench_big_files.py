@@ -113,9 +113,10 @@ loads = json.loads(sys.argv[4])
 stages, cpu, rss = {}, {}, {}
 inner, inner_cpu, inner_peak, inner_delta = {}, {}, {}, {}
 def status(key):
-    for line in open("/proc/self/status"):
-        if line.startswith(key):
-            return int(line.split()[1]) / 1024
+    with open("/proc/self/status") as handle:
+        for line in handle:
+            if line.startswith(key):
+                return int(line.split()[1]) / 1024
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 def peak_mb():  # VmHWM: this process's own peak (ru_maxrss keeps the parent's from fork)
     return status("VmHWM:")

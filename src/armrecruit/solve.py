@@ -14,8 +14,9 @@ without copying the per-frame geometry once per case or holding full-size tempor
 motion of more than :data:`STACKED_MAX_FRAMES` frames also has its muscle geometry and force
 capacity evaluated in blocks of :data:`BLOCK_FRAMES` frames (elementwise per frame: bitwise
 the one evaluation), without the full-length temporaries of the polynomials and curves; if
-a block warns (an angle outside a fitted range), the motion is evaluated whole instead, so
-the run gives the one warning, about the whole motion, as before.
+a block raises an armrecruit warning (an angle outside a fitted range), the motion is
+evaluated whole instead, so the run gives the one warning, about the whole motion, as
+before (other warnings, a library's, are issued once each).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ import numpy as np
 
 from armrecruit.arm import BuiltArm
 from armrecruit.dynamics.inverse import JointMoments
-from armrecruit.errors import InputError
+from armrecruit.errors import ArmRecruitWarning, InputError
 from armrecruit.kinematics.derivatives import Kinematics
 from armrecruit.muscles.force import ForceCapacity
 from armrecruit.muscles.geometry import GeometryState
@@ -182,21 +183,38 @@ def _evaluate_muscles(
             warnings.simplefilter("always")
             joined = _evaluate_in_blocks(muscles, q, qd, options, caught)
         if joined is not None:
+            _issue_once(caught)
             return joined
     return muscles.evaluate(q, qd, **options)
+
+
+def _ours(caught: list[warnings.WarningMessage]) -> bool:
+    """Whether armrecruit warned (a range warning: its text is about the frames it saw)."""
+    return any(issubclass(w.category, ArmRecruitWarning) for w in caught)
+
+
+def _issue_once(caught: list[warnings.WarningMessage]) -> None:
+    """Issue the other warnings the blocks recorded (a library's, say numpy's overflow),
+    each distinct one once, from where it was raised, as one whole evaluation raises it."""
+    seen = set()
+    for w in caught:
+        key = (w.category, str(w.message), w.filename, w.lineno)
+        if key not in seen:
+            seen.add(key)
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
 
 
 def _evaluate_in_blocks(
     muscles: MuscleSet, q: np.ndarray, qd: np.ndarray, options: dict, caught: list
 ) -> tuple[GeometryState, ForceCapacity] | None:
     """:meth:`MuscleSet.evaluate` block by block, each block copied into full-length arrays;
-    None as soon as a block has warned (``caught``, recorded by the caller, is not empty)."""
+    None as soon as a block has raised an armrecruit warning (recorded in ``caught``)."""
     n_frames = len(q)
     first: tuple[GeometryState, ForceCapacity] | None = None
     full: tuple[dict[str, np.ndarray], dict[str, np.ndarray]] = ({}, {})
     for rows in _blocks(n_frames):
         part = muscles.evaluate(q[rows], qd[rows], **options)
-        if caught:
+        if _ours(caught):
             return None
         first = part if first is None else first
         for into, values in zip(full, part, strict=True):

@@ -161,3 +161,29 @@ def test_blocked_run_writes_the_same_bytes(trajectory, monkeypatch, tmp_path, fo
         written[name] = {p.relative_to(folder): p.read_bytes() for p in files}
     assert len(written["whole"]) == 2 * 6 + 1
     assert written["blocks"] == written["whole"]
+
+
+def test_a_library_warning_in_a_block_is_issued_once_and_keeps_the_blocks(
+    arm, trajectory, monkeypatch
+):
+    """A warning that is not armrecruit's (here one per block, as numpy's overflow would be)
+    keeps the blocked evaluation and is issued once, from where it was raised."""
+    from armrecruit.muscles.muscle_set import MuscleSet
+
+    evaluate = MuscleSet.evaluate
+    calls = []
+
+    def noisy(self, q_rad, qd_rad_s, **options):
+        calls.append(len(q_rad))
+        warnings.warn("a library's warning", RuntimeWarning, stacklevel=1)
+        return evaluate(self, q_rad, qd_rad_s, **options)
+
+    monkeypatch.setattr(MuscleSet, "evaluate", noisy)
+    kinematics = prepare_kinematics(trajectory, arm, settings=AnalysisSettings())
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        stacked, blocked = solve_both_ways(arm, kinematics, AnalysisSettings(), monkeypatch)
+    assert calls == [N_FRAMES, 777, 777, 777, N_FRAMES - 3 * 777]  # whole, then 4 blocks
+    assert [str(w.message) for w in caught] == ["a library's warning"] * 2
+    assert caught[0].lineno == caught[1].lineno and caught[0].filename == caught[1].filename
+    assert_bitwise_equal_cases(stacked, blocked)
