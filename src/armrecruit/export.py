@@ -72,12 +72,16 @@ def write_moments_result(
         The number of files written.
     """
     written = 0
+    kinematics: Path | None = None  # the first case's, whose rows the others copy (text)
     with atomic_output_dir(out, inputs=inputs) as staging:
         for moments in result.cases:
             folder = staging / load_folder_name(moments.load_kg)
             folder.mkdir()
             meta = _provenance(result.model.name, moments.load_kg, result.settings, result.source)
-            write_kinematics(folder, result.kinematics, metadata=meta, format=format)
+            path = write_kinematics(
+                folder, result.kinematics, metadata=meta, format=format, rows_of=kinematics
+            )
+            kinematics = kinematics or path
             write_moments(folder, moments, metadata=meta, format=format)
             written += 2
     return written
@@ -93,15 +97,20 @@ def write_analysis_files(
     ``passive_forces.sto`` and ``frame_status.csv`` (``format="parquet"``: the same tables
     as ``.parquet``); ``summary.csv`` in ``folder`` only when ``subfolder`` is empty
     (``reproduce`` writes one summary for both passive settings). Every ``.sto`` header
-    records the model, load, settings, motion and armrecruit version.
+    records the model, load, settings, motion and armrecruit version. The kinematics are
+    the same for every case: their rows are formatted once and copied.
     """
     written: list[Path] = []
+    kinematics: Path | None = None  # the first case's, whose rows the others copy (text)
     for case in result.cases:
         case_folder = Path(folder) / subfolder / load_folder_name(case.load_kg)
         case_folder.mkdir(parents=True)
         meta = _provenance(result.model.name, case.load_kg, case.settings, result.source)
         options: dict[str, Any] = {"metadata": meta, "format": format}
-        written.append(write_kinematics(case_folder, result.kinematics, **options))
+        written.append(
+            write_kinematics(case_folder, result.kinematics, rows_of=kinematics, **options)
+        )
+        kinematics = kinematics or written[-1]
         written.append(write_moments(case_folder, case.moments, **options))
         written += write_muscle_results(
             case_folder, case.time_s, case.optimization, case.capacity.passive_force_n, **options

@@ -280,3 +280,43 @@ def test_provenance_metadata_of_an_analysis_is_a_valid_header(tmp_path: Path) ->
     for test in finder:
         runner.run(test)
     assert runner.summarize(verbose=False).failed == 0 and runner.tries >= 3
+
+
+def test_copy_storage_writes_what_write_storage_writes(tmp_path):
+    """Another header over the same rows: byte for byte the file ``write_storage`` writes."""
+    from armrecruit.io.storage_write import copy_storage
+
+    rng = np.random.default_rng(3)
+    time_s = np.arange(5_000) / 100.0
+    data = rng.standard_normal((5_000, 3)) * 10.0 ** rng.integers(-8, 8, (5_000, 3))
+    labels = ["a", "b_speed", "c"]
+    first = write_storage(
+        tmp_path / "first.sto",
+        "Kinematics",
+        time_s,
+        data,
+        labels,
+        in_degrees=False,
+        metadata={"model": "paper", "load_kg": "2"},
+    )
+    expected = write_storage(
+        tmp_path / "expected.sto",
+        "Other name",
+        time_s,
+        data,
+        labels,
+        in_degrees=True,
+        metadata={"model": "paper", "load_kg": "5", "source": "x.mot"},
+    ).read_bytes()
+    copied = copy_storage(
+        first,
+        tmp_path / "copied.sto",
+        "Other name",
+        labels,
+        in_degrees=True,
+        metadata={"model": "paper", "load_kg": "5", "source": "x.mot"},
+    )
+    assert copied.read_bytes() == expected
+    with pytest.raises(InputError, match="written by armrecruit"):
+        copy_storage(first, tmp_path / "bad.sto", "K", ["a", "b", "c"], in_degrees=False)
+    assert not (tmp_path / "bad.sto").exists()

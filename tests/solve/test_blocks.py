@@ -187,3 +187,36 @@ def test_a_library_warning_in_a_block_is_issued_once_and_keeps_the_blocks(
     assert [str(w.message) for w in caught] == ["a library's warning"] * 2
     assert caught[0].lineno == caught[1].lineno and caught[0].filename == caught[1].filename
     assert_bitwise_equal_cases(stacked, blocked)
+
+
+def test_every_case_kinematics_file_is_the_one_written_directly(trajectory, tmp_path):
+    """The later cases copy the first case's kinematics rows: the same bytes as formatting
+    them again under their own header (``analyze`` and ``moments``)."""
+    from armrecruit.export import write_analysis_files, write_moments_result
+    from armrecruit.io.results import provenance_metadata, write_kinematics
+    from armrecruit.pipeline import analyze, compute_joint_moments
+
+    short = Trajectory(
+        time_s=trajectory.time_s[:400], angles_rad=trajectory.angles_rad[:400], names=BOTH
+    )
+    analysis = analyze(short, loads_kg=(0.0, 2.0, 5.0))
+    (tmp_path / "analyze").mkdir()
+    write_analysis_files(analysis, tmp_path / "analyze")
+    moments = compute_joint_moments(short, model="paper", loads_kg=(0.0, 2.0, 5.0))
+    write_moments_result(moments, tmp_path / "moments")
+    for case in analysis.cases:
+        for run, result, settings in (
+            ("analyze", analysis, case.settings),
+            ("moments", moments, moments.settings),
+        ):
+            folder = tmp_path / "direct" / run / f"{case.load_kg:g}"
+            folder.mkdir(parents=True)
+            meta = provenance_metadata(
+                model=result.model.name,
+                load_kg=case.load_kg,
+                settings=settings,
+                source=result.source,
+            )
+            direct = write_kinematics(folder, result.kinematics, metadata=meta)
+            written = tmp_path / run / f"load_{case.load_kg:g}kg" / "kinematics.sto"
+            assert written.read_bytes() == direct.read_bytes(), (run, case.load_kg)

@@ -35,6 +35,7 @@ from armrecruit.io.storage_write import (
     KIND_CODE,
     KIND_FLOAT,
     check_metadata,
+    copy_storage,
     format_rows,
     require_pyarrow,
     write_atomically,
@@ -166,13 +167,24 @@ def write_kinematics(
     *,
     metadata: Mapping[str, str] | None = None,
     format: str = "sto",
+    rows_of: Path | None = None,
 ) -> Path:
-    """``kinematics.sto``: ``<coord>``, ``<coord>_speed``, ``<coord>_accel`` in radians."""
+    """``kinematics.sto``: ``<coord>``, ``<coord>_speed``, ``<coord>_accel`` in radians.
+
+    ``rows_of``: a ``kinematics.sto`` written before from the same ``kinematics`` (another
+    load case's); its rows are copied under this file's header instead of being formatted
+    again (the same bytes, :func:`armrecruit.io.storage_write.copy_storage`). Text only.
+    """
     labels = [
         *kinematics.names,
         *(f"{name}_speed" for name in kinematics.names),
         *(f"{name}_accel" for name in kinematics.names),
     ]
+    if rows_of is not None and _check_format(format) == "sto":
+        path = Path(folder) / "kinematics.sto"
+        return copy_storage(
+            rows_of, path, "Kinematics", labels, in_degrees=False, metadata=metadata
+        )
     data = np.hstack([kinematics.q_rad, kinematics.qd_rad_s, kinematics.qdd_rad_s2])
     return write_table(
         folder,

@@ -47,6 +47,7 @@ __all__ = [
     "KIND_CODE",
     "KIND_FLOAT",
     "RESERVED_HEADER_KEYS",
+    "copy_storage",
     "format_rows",
     "require_pyarrow",
     "write_atomically",
@@ -323,6 +324,68 @@ def write_storage(
             handle.write(format_rows(columns, rows, "\t"))
 
     return write_atomically(Path(path), write)
+
+
+def copy_storage(
+    source: str | os.PathLike[str],
+    path: str | os.PathLike[str],
+    name: str,
+    labels: Sequence[str],
+    *,
+    in_degrees: bool,
+    metadata: Mapping[str, Any] | None = None,
+) -> Path:
+    """Write ``path`` as :func:`write_storage` would write ``source``'s table under another
+    name or metadata: the new header, then ``source``'s rows copied byte for byte.
+
+    For tables written more than once with different headers (the kinematics of every load
+    case): the rows are formatted once. ``source`` must be a file :func:`write_storage` wrote,
+    with the column ``labels`` given here; its rows are not parsed again.
+
+    Raises
+    ------
+    InputError
+        ``source`` is not such a file (other labels, no header end), or the name, a label
+        or a metadata entry cannot be written (as :func:`write_storage`).
+    """
+    labels = tuple(labels)
+    for label in labels:
+        _check_label(label, "column label")
+    if "\n" in name or "\r" in name or "=" in name or not name.strip():
+        raise InputError(
+            f"expected a one-line table name without '='; found {show(name)}; "
+            "fix: use a plain name like 'Coordinates'"
+        )
+    fields = check_metadata(metadata)
+    with open(source, "rb") as handle:
+        n_rows, body_at = _storage_body(handle, labels, source)
+
+        def write(out: IO[bytes]) -> None:
+            out.write(
+                storage_header(name, n_rows, labels, in_degrees=in_degrees, fields=fields).encode()
+            )
+            handle.seek(body_at)
+            while chunk := handle.read(1 << 22):
+                out.write(chunk)
+
+        return write_atomically(Path(path), write)
+
+
+def _storage_body(
+    handle: IO[bytes], labels: tuple[str, ...], source: str | os.PathLike[str]
+) -> tuple[int, int]:
+    """The row count and the byte offset of the first row of a file :func:`write_storage`
+    wrote with column ``labels``."""
+    head = handle.read(1 << 16)
+    label_line = "\t".join(("time", *labels)).encode("utf-8") + b"\n"
+    end = head.find(b"\nendheader\n")
+    rows = re.search(rb"\nnRows=(\d+)\n", head)
+    if end < 0 or rows is None or not head.startswith(label_line, end + 11):
+        raise InputError(
+            f"expected a .sto file written by armrecruit with columns time, {', '.join(labels)}; "
+            f"found {show(str(source))} differs; fix: write it with write_storage"
+        )
+    return int(rows.group(1)), end + 11 + len(label_line)
 
 
 def write_storage_parquet(
