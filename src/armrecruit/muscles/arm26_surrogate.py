@@ -251,24 +251,34 @@ class Arm26SurrogateGeometry:
         return np.stack([d1, d2], axis=1)
 
     @cached_property
-    def _summation(self) -> np.ndarray:
-        """0/1 matrix (columns, 3 m) summing the columns of each output key.
+    def _gather(self) -> tuple[np.ndarray, tuple[tuple[np.ndarray, np.ndarray], ...], np.ndarray]:
+        """Column indices that sum the column products of each output key.
 
-        ``products @ S`` is the per-key sum of the column products (with the shipped fit at
-        most two nonzero terms per output, so it is exact); a small matrix product costs a
-        fraction of ``np.add.reduceat`` along axis 1.
+        The (3 m,) first column of each key (0 for a key without columns); for each further
+        term j = 1, 2, ..., the keys with a (j+1)-th column and that column; the keys
+        without columns. The shipped fit has at most two columns per key, so its sums are
+        one gather plus one add, exactly ``a + b`` (a matrix product with a 0/1 matrix cost
+        several times more, ``np.add.reduceat`` along axis 1 more still).
         """
         n_columns = self._u.c.shape[2]
-        summation = np.zeros((n_columns, 3 * len(self.muscle_names)))
-        stops = np.append(self._starts[1:], n_columns)
-        for start, stop, key in zip(self._starts, stops, self._keys, strict=True):
-            summation[start:stop, key] = 1.0
-        summation.setflags(write=False)
-        return summation
+        counts = np.append(self._starts[1:], n_columns) - self._starts
+        first = np.zeros(3 * len(self.muscle_names), dtype=np.intp)
+        first[self._keys] = self._starts
+        further = tuple(
+            (self._keys[counts > j], self._starts[counts > j] + j)
+            for j in range(1, int(counts.max(initial=1)))
+        )
+        empty = np.setdiff1d(np.arange(first.size), self._keys)
+        return first, further, empty
 
     def _sum_columns(self, products: np.ndarray) -> np.ndarray:
         """(n, 3 m) outputs: lengths, then moment arms about q1, then about q2."""
-        return products @ self._summation
+        first, further, empty = self._gather
+        values = np.take(products, first, axis=1)  # C order, as a matrix product gives
+        for keys, columns in further:
+            values[:, keys] += products[:, columns]
+        values[:, empty] = 0.0
+        return values
 
     def length_gradient(self, q_rad: np.ndarray) -> np.ndarray:
         """Derivative of the length fit, ``dL/dq``, at each frame.

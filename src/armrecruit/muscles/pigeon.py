@@ -461,13 +461,16 @@ class PigeonGeometry:
         powers = theta_deg[:, None] ** np.arange(coefficients.shape[0] + 1)  # (n, 7)
         elbow_arm_m = 1e-3 * powers[:, :-1] @ coefficients  # (n, m)
         # mm * degree -> m * rad
-        elbow_change_m = math.radians(1.0) * 1e-3 * (powers[:, 1:] @ integral - antiderivative_ref)
-        length_m = reference - shoulder_arm * (q[:, [0]] - self.reference_q_rad[0]) - elbow_change_m
-        shoulder_arm_m = np.broadcast_to(shoulder_arm, elbow_arm_m.shape)
-        if self.shoulder_moment_arms == "arm26":
-            shoulder_arm_m = np.zeros_like(elbow_arm_m)  # BRD does not cross the shoulder
-        moment_arm_m = np.stack([shoulder_arm_m, elbow_arm_m], axis=1)  # (n, 2, m)
-        speed_m_s = -np.einsum("nkm,nk->nm", moment_arm_m, qd)
+        antiderivative = math.radians(1.0) * 1e-3 * (powers[:, 1:] @ integral - antiderivative_ref)
+        length_m = reference - shoulder_arm * (q[:, :1] - self.reference_q_rad[0])
+        length_m -= antiderivative
+        moment_arm_m = np.empty((elbow.size, 2, shoulder_arm.size))  # (n, 2, m)
+        # with arm26's shoulder arms, BRD (the only muscle arm26 lacks) does not cross it
+        moment_arm_m[:, 0] = 0.0 if self.shoulder_moment_arms == "arm26" else shoulder_arm
+        moment_arm_m[:, 1] = elbow_arm_m
+        speed_m_s = moment_arm_m[:, 0] * qd[:, :1]
+        speed_m_s += elbow_arm_m * qd[:, 1:]
+        np.negative(speed_m_s, out=speed_m_s)
         if self.lengths == "arm26":  # arm26's speeds overwrite these for its muscles
             self._take_arm26(q, qd, moment_arm_m, length_m, speed_m_s)
         return GeometryState(
