@@ -180,7 +180,8 @@ class Arm26SurrogateGeometry:
             np.degrees(self.q_max_rad).round(1).tolist(),
         )
 
-    def _clip(self, q: np.ndarray) -> np.ndarray:
+    def _warn_outside(self, q: np.ndarray) -> None:
+        """Warn about the frames outside the fitted ranges (beyond the slack)."""
         low, high = self._range_with_slack
         outside = ((q < low) | (q > high)).any(axis=1)
         if outside.any():
@@ -193,8 +194,11 @@ class Arm26SurrogateGeometry:
                 f"{frames.size} frames outside (frames {named}{more}); they are clipped to "
                 "the range",
                 RangeWarning,
-                stacklevel=3,
+                stacklevel=4,
             )
+
+    def _clip(self, q: np.ndarray) -> np.ndarray:
+        self._warn_outside(q)
         # np.clip(q, q_min, q_max), at half its overhead
         return np.minimum(np.maximum(q, self.q_min_rad), self.q_max_rad)
 
@@ -225,6 +229,8 @@ class Arm26SurrogateGeometry:
             (moment arms and ``dL/dq`` of the nearest pose inside, speeds ``qd`` kept).
         """
         q, qd = check_joint_arrays(q_rad, qd_rad_s, len(self.coordinate_names))
+        if self.speed_from == "moment_arm" and self._kernel_columns is not None:
+            return self._evaluate_compiled(q, qd, *self._kernel_columns)
         q = self._clip(q)
         m = len(self.muscle_names)
         u = self._u(q[:, 0])
@@ -243,6 +249,57 @@ class Arm26SurrogateGeometry:
             muscle_names=self.muscle_names,
             coordinate_names=self.coordinate_names,
         )
+
+    def _evaluate_compiled(
+        self, q: np.ndarray, qd: np.ndarray, first: np.ndarray, second: np.ndarray
+    ) -> GeometryState:
+        """:meth:`evaluate` (``speed_from="moment_arm"``) in one compiled pass, bitwise the
+        array operations' values (:mod:`armrecruit.muscles._surrogate_kernel`)."""
+        from armrecruit.muscles._surrogate_kernel import separable_geometry  # numba
+
+        self._warn_outside(q)
+        n, m = q.shape[0], len(self.muscle_names)
+        # one block in the layout of the array path: lengths, arms about q1, about q2
+        values = np.empty((n, 3 * m))
+        length = values[:, :m]
+        arm = values[:, m:].reshape(n, 2, m)
+        speed = np.empty((n, m))
+        separable_geometry(
+            np.ascontiguousarray(q),
+            np.ascontiguousarray(qd),
+            self.q_min_rad,
+            self.q_max_rad,
+            self._u.x,
+            self._u.c,
+            self._v.x,
+            self._v.c,
+            first,
+            second,
+            length,
+            arm,
+            speed,
+        )
+        return GeometryState(
+            length_m=length,
+            lengthening_speed_m_s=speed,
+            moment_arm_m=arm,
+            muscle_names=self.muscle_names,
+            coordinate_names=self.coordinate_names,
+        )
+
+    @cached_property
+    def _kernel_columns(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(3 m,) first and second column of each output key for the compiled pass (-1:
+        none); None when a key sums more than two columns (the array path then runs)."""
+        first, further, empty = self._gather
+        if len(further) > 1 or not (self._u.c.flags.c_contiguous and self._v.c.flags.c_contiguous):
+            return None
+        first = first.copy()
+        first[empty] = -1
+        second = np.full(first.size, -1, dtype=np.intp)
+        for keys, columns in further:
+            second[keys] = columns
+        return first, second
 
     def _length_gradient(self, q: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         m = len(self.muscle_names)
