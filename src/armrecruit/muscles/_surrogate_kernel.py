@@ -62,11 +62,12 @@ def _cubics(
 ) -> None:
     """Every column's polynomial of ``interval`` at ``s`` (PPoly's loop, ``nu = 0``).
 
+    ``coefficients`` is PPoly's ``c`` as (intervals, columns, order), highest power first.
     PPoly sums ``res = res + c[order - 1 - k] * z`` from ``res = 0``, ``z`` running through
     1, s, s*s, (s*s)*s, ...: the powers are the same for every column, so they are formed
     once (same values, same order of the sums).
     """
-    order = coefficients.shape[0]
+    order = coefficients.shape[2]
     z = 1.0
     for kp in range(order):
         powers[kp] = z
@@ -74,7 +75,7 @@ def _cubics(
     for column in range(out.size):
         value = 0.0
         for kp in range(order):
-            value = value + coefficients[order - kp - 1, interval, column] * powers[kp]
+            value = value + coefficients[interval, column, order - kp - 1] * powers[kp]
         out[column] = value
 
 
@@ -103,7 +104,9 @@ def separable_geometry(
     q_min, q_max : ndarray, shape (2,)
         The fitted ranges (rad).
     u_breakpoints, u_coefficients, v_breakpoints, v_coefficients : ndarray
-        ``PPoly.x`` (p + 1,) and ``PPoly.c`` (order, p, columns) of the q1 and q2 factors.
+        ``PPoly.x`` (p + 1,) and ``PPoly.c`` of the q1 and q2 factors, the coefficients as
+        (p, columns, order) C-contiguous (``c.transpose(1, 2, 0)``: one interval's
+        coefficients side by side in memory).
     first, second : ndarray of int, shape (3 m,)
         The columns summed into each output key (lengths, moment arms about q1, about q2):
         ``first[key]`` (-1: no column, the value is 0) plus ``second[key]`` (-1: none).
@@ -112,13 +115,13 @@ def separable_geometry(
     moment_arm : ndarray, shape (n, 2, m)
         Moment arms (m), written.
     """
-    n_columns = u_coefficients.shape[2]
+    n_columns = u_coefficients.shape[1]
     m = length.shape[1]
     u = np.empty(n_columns)
     v = np.empty(n_columns)
     products = np.empty(n_columns)
     values = np.empty(3 * m)
-    powers = np.empty(max(u_coefficients.shape[0], v_coefficients.shape[0]))
+    powers = np.empty(max(u_coefficients.shape[2], v_coefficients.shape[2]))
     j1 = 0
     j2 = 0
     for i in range(q.shape[0]):

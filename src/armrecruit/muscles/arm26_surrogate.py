@@ -251,7 +251,13 @@ class Arm26SurrogateGeometry:
         )
 
     def _evaluate_compiled(
-        self, q: np.ndarray, qd: np.ndarray, first: np.ndarray, second: np.ndarray
+        self,
+        q: np.ndarray,
+        qd: np.ndarray,
+        first: np.ndarray,
+        second: np.ndarray,
+        u_coefficients: np.ndarray,
+        v_coefficients: np.ndarray,
     ) -> GeometryState:
         """:meth:`evaluate` (``speed_from="moment_arm"``) in one compiled pass, bitwise the
         array operations' values (:mod:`armrecruit.muscles._surrogate_kernel`)."""
@@ -270,9 +276,9 @@ class Arm26SurrogateGeometry:
             self.q_min_rad,
             self.q_max_rad,
             self._u.x,
-            self._u.c,
+            u_coefficients,
             self._v.x,
-            self._v.c,
+            v_coefficients,
             first,
             second,
             length,
@@ -288,18 +294,23 @@ class Arm26SurrogateGeometry:
         )
 
     @cached_property
-    def _kernel_columns(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """(3 m,) first and second column of each output key for the compiled pass (-1:
-        none); None when a key sums more than two columns (the array path then runs)."""
+    def _kernel_columns(self) -> tuple[np.ndarray, ...] | None:
+        """The compiled pass's constants: (3 m,) first and second column of each output key
+        (-1: none) and both factors' coefficients as (intervals, columns, order); None when
+        a key sums more than two columns (the array path then runs)."""
         first, further, empty = self._gather
-        if len(further) > 1 or not (self._u.c.flags.c_contiguous and self._v.c.flags.c_contiguous):
+        if len(further) > 1:
             return None
         first = first.copy()
         first[empty] = -1
         second = np.full(first.size, -1, dtype=np.intp)
         for keys, columns in further:
             second[keys] = columns
-        return first, second
+        u_coefficients, v_coefficients = (
+            np.ascontiguousarray(factor.c.transpose(1, 2, 0), dtype=np.float64)
+            for factor in (self._u, self._v)
+        )
+        return first, second, u_coefficients, v_coefficients
 
     def _length_gradient(self, q: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         m = len(self.muscle_names)
