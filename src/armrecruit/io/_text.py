@@ -6,6 +6,7 @@ what was expected, what was found, how to fix it (``docs/conventions.md``).
 
 from __future__ import annotations
 
+import math
 import os
 import stat
 from collections.abc import Iterable, Sequence
@@ -48,6 +49,9 @@ MAX_COLUMNS = 10_000
 #: Smallest time step, as a fraction of the largest |time|, that a double still resolves
 #: (about 4500 ulps); a finer grid cannot be differentiated.
 TIME_RESOLUTION = 1e-12
+# Below this |time| (s) the difference of two times cannot overflow (a quarter of the
+# largest double).
+_NO_OVERFLOW_S = np.finfo(np.float64).max / 4.0
 
 # Accepted names of the time column (compared lower-case, spaces removed) -> factor to s.
 _TIME_NAMES = {
@@ -404,11 +408,15 @@ def check_time_resolution(time_s: np.ndarray, where: str) -> None:
     """
     if time_s.size < 2:
         return
-    with np.errstate(over="ignore"):
-        steps_s = np.diff(time_s)
+    # increasing time: the largest |t| is at an end (plain floats: no array reduction)
+    largest_abs_s = max(abs(float(time_s[0])), abs(float(time_s[-1])))
+    if largest_abs_s < _NO_OVERFLOW_S:  # no step can overflow: no errstate needed
+        steps_s = time_s[1:] - time_s[:-1]
+    else:
+        with np.errstate(over="ignore"):
+            steps_s = time_s[1:] - time_s[:-1]
     smallest_s = float(steps_s.min())
-    largest_abs_s = float(np.max(np.abs(time_s)))
-    if np.isfinite(steps_s).all() and smallest_s > TIME_RESOLUTION * largest_abs_s:
+    if smallest_s > TIME_RESOLUTION * largest_abs_s and math.isfinite(float(steps_s.max())):
         return
     raise input_error(
         f"time steps resolvable at the time's magnitude in {where} (each step finite and "

@@ -120,6 +120,26 @@ class Trajectory:
         object.__setattr__(self, "angles_rad", angles_rad)
         object.__setattr__(self, "names", names)
 
+    @classmethod
+    def _from_checked(
+        cls, time_s: np.ndarray, angles_rad: np.ndarray, names: tuple[str, ...], source: str
+    ) -> Trajectory:
+        """A trajectory of arrays a reader has already checked, made read-only in place.
+
+        For :func:`read_trajectory` only: its readers refuse what ``__post_init__`` refuses
+        (shapes, non-finite values, time not strictly increasing or not resolvable), and
+        both arrays are new, float64 and owned by no one else, so they are neither checked
+        again nor copied.
+        """
+        trajectory = object.__new__(cls)
+        for key, value in (("time_s", time_s), ("angles_rad", angles_rad)):
+            array = np.ascontiguousarray(value, dtype=np.float64)
+            array.setflags(write=False)
+            object.__setattr__(trajectory, key, array)
+        object.__setattr__(trajectory, "names", tuple(names))
+        object.__setattr__(trajectory, "source", source)
+        return trajectory
+
 
 @dataclass(frozen=True)
 class TrajectoryInfo:
@@ -319,8 +339,10 @@ def _check_plausible_units(table: _Table, unit: AngleUnit, path: Path) -> None:
             UnitWarning,
             stacklevel=3,
         )
+    if table.time_s.size < MILLISECONDS_MIN_FRAMES:
+        return
     steps_s = np.diff(table.time_s)
-    if steps_s.size + 1 >= MILLISECONDS_MIN_FRAMES and float(np.median(steps_s)) >= 1.0:
+    if float(np.median(steps_s)) >= 1.0:
         warnings.warn(
             f"{path}: time steps of {float(np.median(steps_s)):.6g} s over "
             f"{steps_s.size + 1} frames look like milliseconds; if so, name the time column "
@@ -396,7 +418,8 @@ def read_trajectory(
     _check_plausible_units(table, unit, path)
     names = _rename(table, column_map, path) if column_map else table.names
     angles_rad = np.deg2rad(table.data) if unit == "deg" else np.array(table.data)
-    return Trajectory(time_s=table.time_s, angles_rad=angles_rad, names=names, source=str(path))
+    # the reader checked what Trajectory checks; the table's arrays are this call's own
+    return Trajectory._from_checked(table.time_s, angles_rad, names, str(path))
 
 
 def fix_coordinates(trajectory: Trajectory, values_rad: Mapping[str, float]) -> Trajectory:
