@@ -169,15 +169,18 @@ PRESET_ARMS = PresetArms()
 
 
 def resolve_arm(model: str | Path | BuiltArm | ArmModel) -> BuiltArm:
-    """``model`` as a BuiltArm: presets from :data:`PRESET_ARMS`, anything else built."""
+    """``model`` as a BuiltArm: presets (by name, or the ArmModel ``load_model`` returns
+    for one) from :data:`PRESET_ARMS`, anything else built."""
     if isinstance(model, BuiltArm):
         return model
+    from armrecruit.model.model import PRESETS
+
     if isinstance(model, ArmModel):
         preset = PRESET_ARMS.built(model)
+        if preset is None and model.name in PRESETS and load_model(model.name) is model:
+            preset = PRESET_ARMS.get(model.name)  # the preset's own object, not yet built
         return build_arm(model) if preset is None else preset
-    if isinstance(model, str) and not (model.endswith(".toml") or "/" in model):
-        from armrecruit.model.model import PRESETS
-
-        if model in PRESETS:
-            return PRESET_ARMS.get(model)
+    named = isinstance(model, str) and not (model.endswith(".toml") or "/" in model)
+    if named and model in PRESETS:
+        return PRESET_ARMS.get(model)
     return build_arm(model)

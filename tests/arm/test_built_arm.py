@@ -53,6 +53,14 @@ def test_presets_are_built_once_and_models_never_cached() -> None:
     assert resolve_arm(heavier).chain(0.0).m22 != resolve_arm(model).chain(0.0).m22
 
 
+def test_the_preset_model_object_resolves_to_the_built_preset() -> None:
+    # load_model returns one object per preset: passing it builds the preset once, even
+    # when no call named the preset before
+    PRESET_ARMS.clear()
+    model = load_model("paper")
+    assert resolve_arm(model) is resolve_arm(model) is PRESET_ARMS.get("paper")
+
+
 def test_a_model_without_muscles_names_itself() -> None:
     model = replace(load_model("arm26"), muscle_table=(), geometry_table=None)
     arm = build_arm(model)
