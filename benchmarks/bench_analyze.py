@@ -5,7 +5,10 @@ Run: ``python benchmarks/bench_analyze.py [path/to/opensim-arm26]`` (default: th
 
 Prints
 
-1. ``armrecruit.analyze`` on a 100,000-frame trajectory (goal >= 200,000 frames/s);
+1. ``armrecruit.analyze`` on a 100,000-frame trajectory (goal >= 1,000,000 frames/s), then
+   the time of each stage of that run (kinematics, inverse dynamics, muscle geometry and
+   force capacity, the static-optimization call) called alone, and the time outside the
+   solver call (the whole run minus the solver call);
 2. on OpenSim's 121-frame tutorial motion, ``armrecruit.analyze`` (model ``arm26``, the
    settings that match OpenSim: no passive force, a >= 0.01, accelerations from the speeds,
    6 Hz low-pass) against OpenSim 4.6's AnalyzeTool + StaticOptimization on the same motion,
@@ -62,6 +65,47 @@ def long_trajectory(n_frames: int = 100_000, rate_hz: float = 1000.0) -> Traject
     )
 
 
+def stage_times_s(model_name: str, trajectory: Trajectory) -> dict[str, float]:
+    """Best wall time of each stage of ``analyze`` (default settings), called alone."""
+    from armrecruit.arm import resolve_arm
+    from armrecruit.optimization.static import solve_static_optimization
+    from armrecruit.pipeline import prepare_kinematics
+    from armrecruit.settings import AnalysisSettings
+
+    arm = resolve_arm(model_name)
+    muscles = arm.require_muscles()
+    settings = AnalysisSettings()
+    kinematics = prepare_kinematics(trajectory, arm, settings=settings)
+    moments = armrecruit.inverse_dynamics(
+        arm.model, kinematics, load_kg=0.0, chain=arm.chain(0.0)
+    ).moment_n_m
+    geometry, capacity = muscles.evaluate(kinematics.q_rad, kinematics.qd_rad_s)
+    stages: dict[str, Callable[[], object]] = {
+        "kinematics (filter, spline derivatives)": lambda: prepare_kinematics(
+            trajectory, arm, settings=settings
+        ),
+        "inverse dynamics": lambda: armrecruit.inverse_dynamics(
+            arm.model, kinematics, load_kg=0.0, chain=arm.chain(0.0)
+        ),
+        "muscle geometry + force capacity": lambda: muscles.evaluate(
+            kinematics.q_rad, kinematics.qd_rad_s
+        ),
+        "static optimization call (solver)": lambda: solve_static_optimization(
+            geometry.moment_arm_m,
+            capacity.active_force_n,
+            capacity.passive_force_n,
+            moments,
+            exponent=settings.exponent,
+            min_activation=settings.min_activation,
+            max_activation=settings.max_activation,
+            reserves_n_m=settings.reserves_n_m,
+            muscle_names=muscles.names,
+            coordinate_names=kinematics.names,
+        ),
+    }
+    return {label: best_time_s(run, repeats=5) for label, run in stages.items()}
+
+
 def bench_long(model_name: str) -> None:
     model = armrecruit.load_model(model_name)
     trajectory = long_trajectory()
@@ -73,7 +117,12 @@ def bench_long(model_name: str) -> None:
     n = trajectory.time_s.size
     rate = n / seconds
     print(f"analyze, {model_name:5s}, {n:,} frames: {seconds * 1e3:8.1f} ms", end="")
-    print(f" = {rate:12,.0f} frames/s (goal 200,000)")
+    print(f" = {rate:12,.0f} frames/s (goal 1,000,000)")
+    stages = stage_times_s(model_name, trajectory)
+    for label, stage_s in stages.items():
+        print(f"  {label:40s} {stage_s * 1e3:8.1f} ms")
+    outside_s = seconds - stages["static optimization call (solver)"]
+    print(f"  {'outside the solver call (run - solver)':40s} {outside_s * 1e3:8.1f} ms")
 
 
 def bench_versus_opensim(arm26_dir: Path) -> None:

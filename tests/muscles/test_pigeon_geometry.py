@@ -184,3 +184,26 @@ def test_arm26_elbow_arms_need_arm26_lengths() -> None:
         PigeonGeometry(elbow_moment_arms="arm26")
     with pytest.raises(ModelError, match="elbow_moment_arms"):
         PigeonGeometry(elbow_moment_arms="magic")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("n_rows", [1, 2, 4096, 4097, 4098, 8193, 12_289, 100_000])
+def test_row_blocks_matmul_is_the_one_matrix_product(n_rows: int) -> None:
+    # every row of the blocked product has the bits of numpy's one product (also when the
+    # last block would be a single row, which joins the block before)
+    from armrecruit.muscles.pigeon import _row_blocks_matmul
+
+    rng = np.random.default_rng(n_rows)
+    powers = np.degrees(rng.uniform(-0.1, 2.4, n_rows))[:, None] ** np.arange(7)
+    coefficients = rng.standard_normal((6, 7))
+    for a in (powers[:, :-1], powers[:, 1:], 1e-3 * powers[:, :-1]):
+        np.testing.assert_array_equal(_row_blocks_matmul(a, coefficients), a @ coefficients)
+
+
+def test_arm26_columns_are_copied_as_runs_of_slices() -> None:
+    from armrecruit.arm import resolve_arm
+
+    geometry = resolve_arm("paper").require_muscles().geometry
+    ours, theirs = geometry._arm26_columns
+    runs = geometry._arm26_runs
+    np.testing.assert_array_equal(np.concatenate([np.arange(7)[o] for o, _ in runs]), ours)
+    np.testing.assert_array_equal(np.concatenate([np.arange(6)[t] for _, t in runs]), theirs)

@@ -188,6 +188,32 @@ def pigeon_elbow_moment_arm_m(polynomial: str, elbow_rad: np.ndarray) -> np.ndar
     return 1e-3 * np.polynomial.polynomial.polyval(theta_deg, _scaled_coefficients(polynomial))
 
 
+#: Rows per block of :func:`_row_blocks_matmul`: 4096 x 6 x 7 multiply-adds stay below
+#: OpenBLAS's threshold for threading a matrix product (65536 x 4).
+_MATMUL_ROWS = 4096
+
+
+def _row_blocks_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b`` for a tall ``a`` (n, K) and a small ``b`` (K, m), in blocks of rows.
+
+    The same BLAS product per block, so every row gets the values of the one product (each
+    element is one row-times-column sum, whatever the rows around it), but a block is too
+    small for OpenBLAS to hand it to its threads: on a busy machine, or beside numba's
+    threads, waking them cost ~40 ms for 100,000 rows against ~1 ms for the blocks. A last
+    block of one row joins the one before (a one-row product is a different BLAS routine).
+    """
+    n = a.shape[0]
+    if n <= _MATMUL_ROWS + 1:
+        return a @ b
+    out = np.empty((n, b.shape[1]))
+    starts = list(range(0, n, _MATMUL_ROWS))
+    if n - starts[-1] == 1:
+        starts.pop()
+    for start, stop in zip(starts, [*starts[1:], n], strict=True):
+        np.matmul(a[start:stop], b, out=out[start:stop])
+    return out
+
+
 _TABLE_KEYS = (
     "kind",
     "shoulder_moment_arms",
@@ -431,6 +457,25 @@ class PigeonGeometry:
             [names.index(self.muscle_names[i]) for i in ours], dtype=int
         )
 
+    @cached_property
+    def _arm26_runs(self) -> tuple[tuple[slice, slice], ...]:
+        """:attr:`_arm26_columns` as runs of consecutive columns on both sides, as slices."""
+        ours, theirs = self._arm26_columns
+        runs: list[tuple[slice, slice]] = []
+        start = 0
+        for i in range(1, ours.size + 1):
+            if i == ours.size or ours[i] != ours[i - 1] + 1 or theirs[i] != theirs[i - 1] + 1:
+                our_first, their_first = int(ours[start]), int(theirs[start])
+                length = i - start
+                runs.append(
+                    (
+                        slice(our_first, our_first + length),
+                        slice(their_first, their_first + length),
+                    )
+                )
+                start = i
+        return tuple(runs)
+
     def evaluate(self, q_rad: np.ndarray, qd_rad_s: np.ndarray) -> GeometryState:
         """Lengths, lengthening speeds and moment arms at each frame.
 
@@ -459,9 +504,14 @@ class PigeonGeometry:
         coefficients, integral, antiderivative_ref, shoulder_arm, reference = self._constants
         theta_deg = np.degrees(elbow)
         powers = theta_deg[:, None] ** np.arange(coefficients.shape[0] + 1)  # (n, 7)
-        elbow_arm_m = 1e-3 * powers[:, :-1] @ coefficients  # (n, m)
+        # (1e-3 * powers) @ coefficients, as ``1e-3 * powers @ coefficients`` groups
+        elbow_arm_m = _row_blocks_matmul(1e-3 * powers[:, :-1], coefficients)  # (n, m)
         # mm * degree -> m * rad
-        antiderivative = math.radians(1.0) * 1e-3 * (powers[:, 1:] @ integral - antiderivative_ref)
+        antiderivative = (
+            math.radians(1.0)
+            * 1e-3
+            * (_row_blocks_matmul(powers[:, 1:], integral) - antiderivative_ref)
+        )
         length_m = reference - shoulder_arm * (q[:, :1] - self.reference_q_rad[0])
         length_m -= antiderivative
         moment_arm_m = np.empty((elbow.size, 2, shoulder_arm.size))  # (n, 2, m)
@@ -495,11 +545,12 @@ class PigeonGeometry:
         """
         if self.arm26 is None:  # checked in __post_init__; narrows the type
             raise ModelError("expected arm26's geometry, found none; fix: pass arm26=...")
-        ours, theirs = self._arm26_columns
         state = self.arm26.evaluate(q, qd)
-        if self.shoulder_moment_arms == "arm26":
-            moment_arm_m[:, 0, ours] = state.moment_arm_m[:, 0, theirs]
-        if self.elbow_moment_arms == "arm26":
-            moment_arm_m[:, 1, ours] = state.moment_arm_m[:, 1, theirs]
-        length_m[:, ours] = state.length_m[:, theirs]
-        speed_m_s[:, ours] = state.lengthening_speed_m_s[:, theirs]
+        # column runs copied as slices (a copy either way; slices cost less than fancy indexing)
+        for ours, theirs in self._arm26_runs:
+            if self.shoulder_moment_arms == "arm26":
+                moment_arm_m[:, 0, ours] = state.moment_arm_m[:, 0, theirs]
+            if self.elbow_moment_arms == "arm26":
+                moment_arm_m[:, 1, ours] = state.moment_arm_m[:, 1, theirs]
+            length_m[:, ours] = state.length_m[:, theirs]
+            speed_m_s[:, ours] = state.lengthening_speed_m_s[:, theirs]
