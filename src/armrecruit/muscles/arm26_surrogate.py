@@ -180,7 +180,8 @@ class Arm26SurrogateGeometry:
             np.degrees(self.q_max_rad).round(1).tolist(),
         )
 
-    def _clip(self, q: np.ndarray) -> np.ndarray:
+    def _warn_outside(self, q: np.ndarray) -> None:
+        """Warn about the frames outside the fitted ranges (beyond the slack)."""
         low, high = self._range_with_slack
         outside = ((q < low) | (q > high)).any(axis=1)
         if outside.any():
@@ -193,8 +194,11 @@ class Arm26SurrogateGeometry:
                 f"{frames.size} frames outside (frames {named}{more}); they are clipped to "
                 "the range",
                 RangeWarning,
-                stacklevel=3,
+                stacklevel=4,
             )
+
+    def _clip(self, q: np.ndarray) -> np.ndarray:
+        self._warn_outside(q)
         # np.clip(q, q_min, q_max), at half its overhead
         return np.minimum(np.maximum(q, self.q_min_rad), self.q_max_rad)
 
@@ -225,6 +229,8 @@ class Arm26SurrogateGeometry:
             (moment arms and ``dL/dq`` of the nearest pose inside, speeds ``qd`` kept).
         """
         q, qd = check_joint_arrays(q_rad, qd_rad_s, len(self.coordinate_names))
+        if self.speed_from == "moment_arm" and self._kernel_columns is not None:
+            return self._evaluate_compiled(q, qd, *self._kernel_columns)
         q = self._clip(q)
         m = len(self.muscle_names)
         u = self._u(q[:, 0])
@@ -244,6 +250,68 @@ class Arm26SurrogateGeometry:
             coordinate_names=self.coordinate_names,
         )
 
+    def _evaluate_compiled(
+        self,
+        q: np.ndarray,
+        qd: np.ndarray,
+        first: np.ndarray,
+        second: np.ndarray,
+        u_coefficients: np.ndarray,
+        v_coefficients: np.ndarray,
+    ) -> GeometryState:
+        """:meth:`evaluate` (``speed_from="moment_arm"``) in one compiled pass, bitwise the
+        array operations' values (:mod:`armrecruit.muscles._surrogate_kernel`)."""
+        from armrecruit.muscles._surrogate_kernel import separable_geometry  # numba
+
+        self._warn_outside(q)
+        n, m = q.shape[0], len(self.muscle_names)
+        # one block in the layout of the array path: lengths, arms about q1, about q2
+        values = np.empty((n, 3 * m))
+        length = values[:, :m]
+        arm = values[:, m:].reshape(n, 2, m)
+        speed = np.empty((n, m))
+        separable_geometry(
+            np.ascontiguousarray(q),
+            np.ascontiguousarray(qd),
+            self.q_min_rad,
+            self.q_max_rad,
+            self._u.x,
+            u_coefficients,
+            self._v.x,
+            v_coefficients,
+            first,
+            second,
+            length,
+            arm,
+            speed,
+        )
+        return GeometryState(
+            length_m=length,
+            lengthening_speed_m_s=speed,
+            moment_arm_m=arm,
+            muscle_names=self.muscle_names,
+            coordinate_names=self.coordinate_names,
+        )
+
+    @cached_property
+    def _kernel_columns(self) -> tuple[np.ndarray, ...] | None:
+        """The compiled pass's constants: (3 m,) first and second column of each output key
+        (-1: none) and both factors' coefficients as (intervals, columns, order); None when
+        a key sums more than two columns (the array path then runs)."""
+        first, further, empty = self._gather
+        if len(further) > 1:
+            return None
+        first = first.copy()
+        first[empty] = -1
+        second = np.full(first.size, -1, dtype=np.intp)
+        for keys, columns in further:
+            second[keys] = columns
+        u_coefficients, v_coefficients = (
+            np.ascontiguousarray(factor.c.transpose(1, 2, 0), dtype=np.float64)
+            for factor in (self._u, self._v)
+        )
+        return first, second, u_coefficients, v_coefficients
+
     def _length_gradient(self, q: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         m = len(self.muscle_names)
         d1 = self._sum_columns(self._du(q[:, 0]) * v)[:, :m]
@@ -251,24 +319,34 @@ class Arm26SurrogateGeometry:
         return np.stack([d1, d2], axis=1)
 
     @cached_property
-    def _summation(self) -> np.ndarray:
-        """0/1 matrix (columns, 3 m) summing the columns of each output key.
+    def _gather(self) -> tuple[np.ndarray, tuple[tuple[np.ndarray, np.ndarray], ...], np.ndarray]:
+        """Column indices that sum the column products of each output key.
 
-        ``products @ S`` is the per-key sum of the column products (with the shipped fit at
-        most two nonzero terms per output, so it is exact); a small matrix product costs a
-        fraction of ``np.add.reduceat`` along axis 1.
+        The (3 m,) first column of each key (0 for a key without columns); for each further
+        term j = 1, 2, ..., the keys with a (j+1)-th column and that column; the keys
+        without columns. The shipped fit has at most two columns per key, so its sums are
+        one gather plus one add, exactly ``a + b`` (a matrix product with a 0/1 matrix cost
+        several times more, ``np.add.reduceat`` along axis 1 more still).
         """
         n_columns = self._u.c.shape[2]
-        summation = np.zeros((n_columns, 3 * len(self.muscle_names)))
-        stops = np.append(self._starts[1:], n_columns)
-        for start, stop, key in zip(self._starts, stops, self._keys, strict=True):
-            summation[start:stop, key] = 1.0
-        summation.setflags(write=False)
-        return summation
+        counts = np.append(self._starts[1:], n_columns) - self._starts
+        first = np.zeros(3 * len(self.muscle_names), dtype=np.intp)
+        first[self._keys] = self._starts
+        further = tuple(
+            (self._keys[counts > j], self._starts[counts > j] + j)
+            for j in range(1, int(counts.max(initial=1)))
+        )
+        empty = np.setdiff1d(np.arange(first.size), self._keys)
+        return first, further, empty
 
     def _sum_columns(self, products: np.ndarray) -> np.ndarray:
         """(n, 3 m) outputs: lengths, then moment arms about q1, then about q2."""
-        return products @ self._summation
+        first, further, empty = self._gather
+        values = np.take(products, first, axis=1)  # C order, as a matrix product gives
+        for keys, columns in further:
+            values[:, keys] += products[:, columns]
+        values[:, empty] = 0.0
+        return values
 
     def length_gradient(self, q_rad: np.ndarray) -> np.ndarray:
         """Derivative of the length fit, ``dL/dq``, at each frame.
