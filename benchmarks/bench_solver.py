@@ -25,7 +25,6 @@ import tempfile
 import time
 
 import numpy as np
-from scipy.optimize import minimize
 
 from armrecruit.optimization import kkt_residuals, solve_activations, solve_static_optimization
 
@@ -61,6 +60,8 @@ def make_instances(n: int, seed: int = 0):
 
 
 def _slsqp_frame(a_matrix, b):
+    from scipy.optimize import minimize  # here: the cold-run child imports this module
+
     res = minimize(
         lambda a: a @ a,
         np.full(7, 0.5),

@@ -33,7 +33,7 @@ import math
 import numpy as np
 
 from armrecruit._numba_cache import njit  # cache=True falls back to no cache (C6)
-from armrecruit.optimization.status import KERNEL_CHECK, KERNEL_STRIP, SolveStatus
+from armrecruit.optimization.status import KERNEL_CHECK, KERNEL_PENDING, KERNEL_STRIP, SolveStatus
 
 # A generator g_l counts as parallel to an edge direction when |n . g_l| <= _PARALLEL_RTOL |g_l|:
 # the normal moment it could then add is below 1e-11 of its own size, far under the 1e-9
@@ -49,6 +49,15 @@ _REG_ABS = 1e-14
 _STALL_FACTOR = 100.0
 # Activation (relative to hi) below which dphi/dc is capped for p > 2 (see _w_cap).
 _A_REF = 1e-3
+# Frames without reserves try Newton first, for at most _FIRST_ITER steps (p = 2 takes 1-6,
+# p != 2 up to ~10): a converged frame whose answer proves b at least _INSIDE_RTOL scale
+# inside the zonotope (:func:`_inside`) skips the exact O(m^2) test, whose rounding is
+# ~1e-13 scale, so that test could not have found it outside: the answer is the one the
+# test-first order gives, bit for bit.
+_FIRST_ITER = 10
+_INSIDE_RTOL = 1e-9
+# Relative rounding allowed for the det of the 2x2 Gram matrix of _inside (a few eps needed).
+_DET_RTOL = 1e-12
 
 # the status codes as plain ints (numba freezes module globals as compile-time constants)
 STATUS_NEWTON = int(SolveStatus.NEWTON)  # interior or boundary target, dual Newton converged
@@ -60,6 +69,8 @@ STATUS_CHECK = KERNEL_CHECK
 # With a reserve at one coordinate only, the other coordinate's moment is out of reach: the
 # caller fixes the muscles at that extreme and solves the rest.
 STATUS_STRIP = KERNEL_STRIP
+# p = 2 fast path (solve_frames2) only: a frame for the general kernel, solve_frames
+STATUS_PENDING = KERNEL_PENDING
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
@@ -315,6 +326,161 @@ def _primal(A, t, p, lo, hi, gain0, gain1, nu_out, a_out, u_out):
             u_out[t, j] = x if s >= 0.0 else -x
         else:
             u_out[t, j] = 0.0
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def _newton_first(A, t, b0, b1, p, lo, hi, tol, scale, max_iter, nu_out, a_out, u_out):
+    """``(outside, outcome, iterations)`` of frame ``t`` without reserves, Newton first.
+
+    Same answer as testing ``b`` against the zonotope first (:func:`_violation`) and then
+    running :func:`_newton` (and :func:`_primal`) on the frames inside, but cheaper: a
+    frame that converges within ``_FIRST_ITER`` steps and is proven well inside
+    (:func:`_inside`) needs no exact test; the others get it, and Newton runs again with
+    the full ``max_iter`` only where the first try did not converge (the iteration is
+    deterministic, so a converged try is what the full run gives). ``outside`` frames are
+    left to the face solve, which overwrites ``a`` and ``nu``.
+    """
+    outcome, iters = _newton(
+        A, t, b0, b1, p, lo, hi, 0.0, 0.0, tol, min(max_iter, _FIRST_ITER), nu_out
+    )
+    if outcome == 0:
+        _primal(A, t, p, lo, hi, 0.0, 0.0, nu_out, a_out, u_out)
+        if _inside(A, t, lo, hi, _INSIDE_RTOL * scale + 2.0 * tol, a_out):
+            return False, 0, iters
+    if _violation(A, t, b0, b1, lo, hi) > 0.0:
+        return True, 0, 0
+    if outcome != 0:
+        outcome, iters = _newton(A, t, b0, b1, p, lo, hi, 0.0, 0.0, tol, max_iter, nu_out)
+        _primal(A, t, p, lo, hi, 0.0, 0.0, nu_out, a_out, u_out)
+    return False, outcome, iters
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
+    """p = 2 without reserves, the fast path: ``(solved, iterations)``.
+
+    A plain semi-smooth Newton iteration on the dual: it is piecewise quadratic, so a full
+    step from ``nu`` lands on the maximum of the quadratic of ``nu``'s free set, and once
+    the free set repeats the gradient vanishes (finite termination). A full step that
+    :func:`_line_search` would not accept at once is replaced by that search's, so the
+    iterates are :func:`_newton`'s (same answer, bit for bit); at most
+    ``min(max_iter, _FIRST_ITER)`` steps. ``solved`` only when the gradient met the
+    tolerance of :func:`solve_frames` and the answer proves ``b`` inside the zonotope
+    (:func:`_inside`), so that the exact test and the face solve are not needed. Every
+    other frame (outside or near the boundary, rank-deficient, slow) takes the general
+    path from the start. Writes ``a`` and ``nu`` (overwritten by the general path where
+    not solved). Start point and 2x2 shift as in :func:`_newton`.
+    """
+    m = A.shape[2]
+    f00 = 0.0
+    f01 = 0.0
+    f11 = 0.0
+    s0 = 0.0
+    s1 = 0.0
+    for i in range(m):
+        a0 = A[t, 0, i]
+        a1 = A[t, 1, i]
+        f00 += a0 * a0
+        f01 += a0 * a1
+        f11 += a1 * a1
+        s0 += abs(a0)
+        s1 += abs(a1)
+    scale = max(abs(b0), abs(b1), s0 * hi, s1 * hi)
+    if scale == 0.0:
+        return False, 0
+    tol = rtol * scale
+    reg_abs = _REG_ABS * 0.5 * (f00 + f11) + 1e-300
+    shift = 1e-12 * (f00 + f11) + 1e-300
+    k00 = f00 + shift
+    k11 = f11 + shift
+    det = k00 * k11 - f01 * f01
+    nu0 = 2.0 * (k11 * b0 - f01 * b1) / det
+    nu1 = 2.0 * (k00 * b1 - f01 * b0) / det
+    prev0 = nu0
+    prev1 = nu1
+    d0 = 0.0
+    d1 = 0.0
+    slope = 0.0  # d . grad D at the previous point; 0 = no step to check
+    it = 0
+    limit = min(max_iter, _FIRST_ITER)
+    while True:
+        g0 = b0
+        g1 = b1
+        h00 = 0.0
+        h01 = 0.0
+        h11 = 0.0
+        for i in range(m):  # as _evaluate at p = 2
+            a0 = A[t, 0, i]
+            a1 = A[t, 1, i]
+            x = 0.5 * (a0 * nu0 + a1 * nu1)
+            a = lo if x < lo else (hi if x > hi else x)
+            w = 0.5 if (x > lo) & (x < hi) else 0.0
+            a_out[t, i] = a
+            g0 -= a0 * a
+            g1 -= a1 * a
+            h00 += w * a0 * a0
+            h01 += w * a0 * a1
+            h11 += w * a1 * a1
+        if abs(g0) <= tol and abs(g1) <= tol:
+            nu_out[t, 0] = nu0
+            nu_out[t, 1] = nu1
+            return _inside(A, t, lo, hi, _INSIDE_RTOL * scale + 2.0 * tol, a_out), it
+        if slope > 0.0 and abs(d0 * g0 + d1 * g1) > _CURVATURE * slope:
+            # the full step is not _line_search's first (strong Wolfe) choice: a free set
+            # far from the last, or rank deficient. That search from the previous point,
+            # then evaluate where it ends: the iterates stay _newton's.
+            state, nu0, nu1, g0, g1, h00, h01, h11 = _line_search(
+                A, t, b0, b1, prev0, prev1, d0, d1, slope, 2.0, lo, hi, 0.0, 0.0, tol
+            )
+            if state == 2:
+                return False, it
+            slope = 0.0
+            continue
+        if it >= limit:
+            return False, it
+        it += 1
+        delta = _REG_RTOL * (h00 + h11) + reg_abs
+        m00 = h00 + delta
+        m11 = h11 + delta
+        det = m00 * m11 - h01 * h01
+        d0 = (m11 * g0 - h01 * g1) / det
+        d1 = (m00 * g1 - h01 * g0) / det
+        slope = g0 * d0 + g1 * d1
+        prev0 = nu0
+        prev1 = nu1
+        nu0 += d0
+        nu1 += d1
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+def _inside(A, t, lo, hi, margin, a_out):
+    """True if ``A a`` (``a = a_out[t]`` in the box) is provably ``margin`` inside the zonotope.
+
+    For a unit ``n``, ``h(n) - n . A a = sum_i |n . A_i| s_i(n)`` with ``s_i(n)`` the slack
+    of ``a_i`` to the bound on ``n``'s side, so with ``s_i = min(a_i - lo, hi - a_i)``::
+
+        h(n) - n . A a >= sqrt(sum_i (n . A_i)^2 s_i^2) = sqrt(n^T G n) >= sqrt(lambda_min(G))
+
+    ``G = sum_i s_i^2 A_i A_i^T``, and ``lambda_min >= det G / tr G``. The test asks
+    ``det G > (margin^2 + 1e-14 tr G) tr G`` with ``det G`` lowered by ``_DET_RTOL g00 g11``,
+    a bound that survives the rounding of ``G`` (entries to ~1e-15 tr G) and of ``det``.
+    ``margin`` covers the moment residual of ``a`` plus the exact test's rounding.
+    """
+    m = A.shape[2]
+    g00 = 0.0
+    g01 = 0.0
+    g11 = 0.0
+    for i in range(m):
+        a = a_out[t, i]
+        s = min(a - lo, hi - a)
+        x0 = s * A[t, 0, i]
+        x1 = s * A[t, 1, i]
+        g00 += x0 * x0
+        g01 += x0 * x1
+        g11 += x1 * x1
+    tr = g00 + g11
+    det = g00 * g11 - g01 * g01 - _DET_RTOL * (g00 * g11)
+    return det > (margin * margin + 1e-14 * tr) * tr
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
@@ -579,9 +745,15 @@ def solve_frames(
     n = A.shape[0]
     m = A.shape[2]
     no_reserve = gain0 <= 0.0 and gain1 <= 0.0
+    fast = no_reserve and p == 2.0
     for t in range(n):
         b0 = b[t, 0]
         b1 = b[t, 1]
+        if fast:
+            solved, iters = _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out)
+            if solved:
+                _write_solved(t, b0, b1, iters, u_out, target_out, dist_out, status_out, iter_out)
+                continue
         s0 = 0.0
         s1 = 0.0
         for i in range(m):
@@ -593,14 +765,17 @@ def solve_frames(
         tol = rtol * scale
         outside = False
         strip = False
+        outcome = 0
+        iters = 0
         if no_reserve:
-            outside = _violation(A, t, b0, b1, lo, hi) > 0.0
+            outside, outcome, iters = _newton_first(
+                A, t, b0, b1, p, lo, hi, tol, scale, max_iter, nu_out, a_out, u_out
+            )
         elif gain0 <= 0.0:
             strip = _strip_violation(A, t, 0, b0, lo, hi) > 0.0
         elif gain1 <= 0.0:
             strip = _strip_violation(A, t, 1, b1, lo, hi) > 0.0
         status = STATUS_NEWTON
-        iters = 0
         x0 = b0
         x1 = b1
         if strip:  # settled by the caller (rare: the unassisted moment is out of reach)
@@ -614,9 +789,12 @@ def solve_frames(
             _face_solve(A, t, x0, x1, edge, sgn, p, lo, hi, rtol, a_out, nu_out)
             status = STATUS_FACE
         else:
-            outcome, iters = _newton(A, t, b0, b1, p, lo, hi, gain0, gain1, tol, max_iter, nu_out)
-            # the best iterate: the answer, or the start of the caller's robust fallback
-            _primal(A, t, p, lo, hi, gain0, gain1, nu_out, a_out, u_out)
+            if not no_reserve:  # (without reserves _newton_first has solved the frame)
+                outcome, iters = _newton(
+                    A, t, b0, b1, p, lo, hi, gain0, gain1, tol, max_iter, nu_out
+                )
+                # the best iterate: the answer, or the start of the caller's robust fallback
+                _primal(A, t, p, lo, hi, gain0, gain1, nu_out, a_out, u_out)
             if outcome == 1:
                 status = STATUS_CHECK
             elif outcome < 0:
@@ -632,3 +810,48 @@ def solve_frames(
         dist_out[t] = math.sqrt((b0 - x0) ** 2 + (b1 - x1) ** 2)
         status_out[t] = status
         iter_out[t] = iters
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+def _write_solved(t, b0, b1, iters, u_out, target_out, dist_out, status_out, iter_out):
+    """The outputs other than ``a`` and ``nu`` of a frame solved at its target ``b``."""
+    u_out[t, 0] = 0.0
+    u_out[t, 1] = 0.0
+    target_out[t, 0] = b0
+    target_out[t, 1] = b1
+    dist_out[t] = 0.0
+    status_out[t] = STATUS_NEWTON
+    iter_out[t] = iters
+
+
+@njit(cache=True, nogil=True)
+def solve_frames2(
+    A, b, lo, hi, rtol, max_iter, a_out, u_out, nu_out, target_out, dist_out, status_out,
+    iter_out,
+):  # fmt: skip
+    """:func:`solve_frames` at p = 2 without reserves, less its general Newton path.
+
+    The frames :func:`_solve2` solves, and those outside the zonotope (face solution),
+    get exactly :func:`solve_frames`'s answer; the rest (inside but near the boundary,
+    rank-deficient, slow: a few per thousand) get ``STATUS_PENDING`` for
+    :func:`solve_frames` to solve. Without the general path this kernel compiles in less
+    than half the time, so a first run at p = 2 compiles only what it needs.
+    """
+    for t in range(A.shape[0]):
+        b0 = b[t, 0]
+        b1 = b[t, 1]
+        solved, iters = _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out)
+        if solved:
+            _write_solved(t, b0, b1, iters, u_out, target_out, dist_out, status_out, iter_out)
+        elif _violation(A, t, b0, b1, lo, hi) > 0.0:  # as solve_frames does
+            x0, x1, edge, sgn = _nearest_edge(A, t, b0, b1, lo, hi)
+            _face_solve(A, t, x0, x1, edge, sgn, 2.0, lo, hi, rtol, a_out, nu_out)
+            u_out[t, 0] = 0.0
+            u_out[t, 1] = 0.0
+            target_out[t, 0] = x0
+            target_out[t, 1] = x1
+            dist_out[t] = math.sqrt((b0 - x0) ** 2 + (b1 - x1) ** 2)
+            status_out[t] = STATUS_FACE
+            iter_out[t] = 0
+        else:
+            status_out[t] = STATUS_PENDING

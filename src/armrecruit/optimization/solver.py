@@ -67,7 +67,7 @@ import numpy as np
 
 from armrecruit.optimization.checks import check_arrays, check_options, reserve_gains
 from armrecruit.optimization.kkt import kkt_residuals
-from armrecruit.optimization.status import KERNEL_CHECK, KERNEL_STRIP, SolveStatus
+from armrecruit.optimization.status import KERNEL_CHECK, KERNEL_PENDING, KERNEL_STRIP, SolveStatus
 
 # solve_checked is the package-internal entry of static.py (inputs already checked): public
 # within the package, not exported by it.
@@ -265,27 +265,57 @@ def _workers(n: int) -> int:
 
 
 def _run_kernel(out: _Batch) -> None:
-    """Run the compiled kernel over all frames, in blocks on threads for large batches.
+    """Run the compiled kernels over all frames, in blocks on threads for large batches.
 
-    The kernel releases the GIL (``nogil``) and frames are independent, so blocks of frames
-    solved side by side give bitwise the same answer as one pass; threads cost no extra
-    compile time, unlike numba's ``parallel=True``.
+    At p = 2 without reserves the fast kernel (``solve_frames2``, cheap to compile) runs
+    first; the frames it leaves (outside or near the boundary of the achievable set, a few
+    percent) go to the general kernel, ``solve_frames``, which is compiled (or loaded from
+    the cache) only when such a frame exists, and which gives them exactly its own answer.
     """
     # numba: imported on first solve only
-    from armrecruit.optimization._kernels import solve_frames
+    from armrecruit.optimization import _kernels
+
+    if out.p == 2.0 and not out.gains.any():
+        _in_blocks(_kernels.solve_frames2, out, (out.lo, out.hi, _RTOL, _MAX_ITER))
+        pending = np.flatnonzero(out.status == KERNEL_PENDING)
+        if pending.size:
+            rest = _batch(out.a2[pending], out.b2[pending], out.p, out.lo, out.hi, out.gains)
+            _run_general(_kernels.solve_frames, rest)
+            for name in _OUTPUTS:
+                getattr(out, name)[pending] = getattr(rest, name)
+        return
+    _run_general(_kernels.solve_frames, out)
+
+
+# the _Batch arrays the kernels write, in their argument order
+_OUTPUTS = (
+    "activation", "reserve", "multiplier", "target", "distance", "status", "iterations"
+)  # fmt: skip
+
+
+def _run_general(kernel, out: _Batch) -> None:
+    """``solve_frames`` (any exponent, reserves) over the frames of ``out``."""
+    _in_blocks(
+        kernel,
+        out,
+        (out.p, out.lo, out.hi, float(out.gains[0]), float(out.gains[1]), _RTOL, _MAX_ITER),
+    )
+
+
+def _in_blocks(kernel, out: _Batch, options: tuple) -> None:
+    """``kernel(A, b, *options, *outputs)`` over all frames, in blocks on threads.
+
+    The kernels release the GIL (``nogil``) and frames are independent, so blocks of
+    frames solved side by side give bitwise the same answer as one pass; threads cost no
+    extra compile time, unlike numba's ``parallel=True``.
+    """
 
     def run(rows: slice | None) -> None:
-        arrays = [
-            out.a2, out.b2, out.activation, out.reserve, out.multiplier, out.target,
-            out.distance, out.status, out.iterations,
-        ]  # fmt: skip
+        arrays = [out.a2, out.b2, *(getattr(out, name) for name in _OUTPUTS)]
         if rows is not None:
             arrays = [arr[rows] for arr in arrays]
         a2, b2, *outputs = arrays
-        solve_frames(
-            a2, b2, out.p, out.lo, out.hi, float(out.gains[0]), float(out.gains[1]), _RTOL,
-            _MAX_ITER, *outputs,
-        )  # fmt: skip
+        kernel(a2, b2, *options, *outputs)
 
     n = len(out.b2)
     workers = _workers(n)

@@ -1,7 +1,7 @@
 """Solver status codes, one definition shared by the solver and its compiled kernels.
 
 The kernels (``_kernels.py``) cannot use an enum inside numba code, so they bind the int
-values of :class:`SolveStatus` (and of the two kernel-only codes below) to module
+values of :class:`SolveStatus` (and of the kernel-only codes below) to module
 constants at import.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from enum import IntEnum
 
-__all__ = ["KERNEL_CHECK", "KERNEL_STRIP", "SolveStatus"]
+__all__ = ["KERNEL_CHECK", "KERNEL_PENDING", "KERNEL_STRIP", "SolveStatus"]
 
 
 class SolveStatus(IntEnum):
@@ -40,5 +40,7 @@ KERNEL_CHECK = 5
 """Kernel-only: Newton stalled within 100 tol; the solver verifies every KKT condition."""
 KERNEL_STRIP = 6
 """Kernel-only: reserve at one coordinate, the other's moment out of reach; settled by the
-solver (muscles at that extreme). Both kernel codes sort after FALLBACK and never reach a
+solver (muscles at that extreme). The kernel codes sort after FALLBACK and never reach a
 result."""
+KERNEL_PENDING = 7
+"""Kernel-only: the p = 2 fast kernel did not solve the frame; the general kernel solves it."""
