@@ -355,6 +355,7 @@ def _newton_first(A, t, b0, b1, p, lo, hi, tol, scale, max_iter, nu_out, a_out, 
     return False, outcome, iters
 
 
+# long: the hot loop of p = 2 in one compiled function (a helper costs ~0.15 s of compile)
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
     """p = 2 without reserves, the fast path: ``(solved, iterations)``.
@@ -732,6 +733,7 @@ def _strip_violation(A, t, row, b, lo, hi):
     return abs(r) - s
 
 
+# long: one pass over the frames dispatching every path (fast, strip, face, Newton)
 @njit(cache=True, nogil=True)
 def solve_frames(
     A, b, p, lo, hi, gain0, gain1, rtol, max_iter, a_out, u_out, nu_out, target_out, dist_out,
