@@ -837,14 +837,19 @@ def solve_frames2(
     get exactly :func:`solve_frames`'s answer; the rest (inside but near the boundary,
     rank-deficient, slow: a few per thousand) get ``STATUS_PENDING`` for
     :func:`solve_frames` to solve. Without the general path this kernel compiles in less
-    than half the time, so a first run at p = 2 compiles only what it needs.
+    than half the time, so a first run at p = 2 compiles only what it needs. ``u_out`` and
+    ``dist_out`` must come in zeroed: a solved frame leaves them (``np.zeros`` pages that
+    are never written cost no page faults, ~5 % of the run).
     """
     for t in range(A.shape[0]):
         b0 = b[t, 0]
         b1 = b[t, 1]
         solved, iters = _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out)
-        if solved:
-            _write_solved(t, b0, b1, iters, u_out, target_out, dist_out, status_out, iter_out)
+        if solved:  # u and the distance stay 0 (see above)
+            target_out[t, 0] = b0
+            target_out[t, 1] = b1
+            status_out[t] = STATUS_NEWTON
+            iter_out[t] = iters
         elif _violation(A, t, b0, b1, lo, hi) > 0.0:  # as solve_frames does
             x0, x1, edge, sgn = _nearest_edge(A, t, b0, b1, lo, hi)
             _face_solve(A, t, x0, x1, edge, sgn, 2.0, lo, hi, rtol, a_out, nu_out)

@@ -202,9 +202,10 @@ class _Batch:
 
 def _batch(a2: np.ndarray, b2: np.ndarray, p: float, lo: float, hi: float, gains) -> _Batch:
     n, _, m = a2.shape
+    # reserve and distance zeroed: the p = 2 kernel leaves them at 0 on the frames it solves
     return _Batch(
-        a2, b2, p, lo, hi, gains, np.empty((n, m)), np.empty((n, 2)), np.empty((n, 2)),
-        np.empty((n, 2)), np.empty(n), np.empty(n, dtype=np.int8), np.empty(n, dtype=np.int32),
+        a2, b2, p, lo, hi, gains, np.empty((n, m)), np.zeros((n, 2)), np.empty((n, 2)),
+        np.empty((n, 2)), np.zeros(n), np.empty(n, dtype=np.int8), np.empty(n, dtype=np.int32),
     )  # fmt: skip
 
 
