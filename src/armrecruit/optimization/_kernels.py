@@ -3,8 +3,11 @@
 This module imports numba, so :mod:`armrecruit.optimization.solver` imports it only on the
 first solve (importing the package stays free of work). Every routine here works on one
 frame ``t`` of the batched arrays and is called from :func:`solve_frames`, a plain loop
-over the frames. Frames are independent and the arithmetic is plain IEEE (no ``fastmath``),
-so results are bitwise reproducible and do not depend on how frames are stacked.
+over the frames, or from :func:`solve_frames2`, its p = 2 fast path without reserves
+alone (numba compiles a kernel with everything it calls, so the first p = 2 run compiles
+only that path; the general kernel is compiled when a frame needs it). Frames are
+independent and the arithmetic is plain IEEE (no ``fastmath``), so results are bitwise
+reproducible and do not depend on how frames are stacked.
 
 Compile time is part of a user's first run, so the kernels are kept cheap to compile:
 no ``parallel=True`` (it took ~4 s more to compile; large batches are split over threads

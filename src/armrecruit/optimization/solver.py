@@ -26,6 +26,12 @@ Method (per frame, compiled by numba, see ``_kernels.py``):
    Newton steps on that 2x2 system, slightly shifted when the free set is rank deficient,
    with a strong-Wolfe line search on ``D``, end when ``|b - A a - T u|_inf <= rtol scale``.
    For p = 2 the dual is piecewise quadratic and the method terminates finitely.
+   Without reserves Newton runs before the test of step 1: a frame whose answer proves
+   ``b`` well inside ``Z`` (a 2x2 Gram bound on the slack of the free muscles, see
+   ``_kernels._inside``) skips that O(m^2) test, the answer being the one the test-first
+   order gives, bit for bit. At p = 2 this path has its own kernel (``solve_frames2``),
+   cheap to compile; the frames it cannot settle (inside but near the boundary, a few per
+   thousand) go to the general kernel.
 4. The rare frames where Newton stalls (p != 2: a muscle at the kink ``c = 0+`` of
    ``a(c)``, or a target within ~1e-5 N m inside the boundary; a few per million random
    frames) are verified and, where needed, solved again one
@@ -81,6 +87,8 @@ _MAX_ITER = 100
 # Batches of at least this many frames are split over threads (one block per core, each of
 # at least this size): below it, starting threads (~0.1 ms) costs more than it saves.
 _PARALLEL_MIN_FRAMES = 20_000
+# Blocks per thread (each of at least _PARALLEL_MIN_FRAMES frames), taken from a shared queue.
+_BLOCKS_PER_WORKER = 8
 # KKT residual (relative, see KKTResiduals) a fallback frame must meet to count as solved:
 # the accuracy the Newton frames reach with three decades to spare.
 _FALLBACK_KKT_RTOL = 1e-9
@@ -323,12 +331,25 @@ def _in_blocks(kernel, out: _Batch, options: tuple) -> None:
     if workers == 1:  # a motion of a few hundred frames: no views, no threads
         run(None)
         return
-    edges = np.linspace(0, n, workers + 1).astype(int)
-    blocks = [slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(edges)]
-    threads = [threading.Thread(target=run, args=(rows,)) for rows in blocks[1:]]
+    # more blocks than threads, taken in turn: a thread the OS holds back (a busy machine)
+    # leaves its share to the others instead of making them wait at the end
+    count = max(workers, min(_BLOCKS_PER_WORKER * workers, n // _PARALLEL_MIN_FRAMES))
+    edges = np.linspace(0, n, count + 1).astype(int)
+    blocks = iter([slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(edges)])
+    lock = threading.Lock()
+
+    def work() -> None:
+        while True:
+            with lock:
+                rows = next(blocks, None)
+            if rows is None:
+                return
+            run(rows)
+
+    threads = [threading.Thread(target=work) for _ in range(workers - 1)]
     for thread in threads:
         thread.start()
-    run(blocks[0])
+    work()
     for thread in threads:
         thread.join()
 
