@@ -187,7 +187,7 @@ def _reserve(s, p, inv_pm1, w_nominal):
     return u, w
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _line_search(A, t, b0, b1, nu0, nu1, d0, d1, slope, p, lo, hi, gain0, gain1, tol):
     """Step along ``d`` from ``nu``: ``(state, nu0', nu1', g0, g1, h00, h01, h11)``.
 
