@@ -76,7 +76,7 @@ STATUS_STRIP = KERNEL_STRIP
 STATUS_PENDING = KERNEL_PENDING
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _phi(c, p, inv_pm1):
     """Unclipped primal activation of a multiplier projection ``c`` (``f'^{-1}(c)``)."""
     if c <= 0.0:
@@ -92,7 +92,7 @@ def _phi(c, p, inv_pm1):
     return (c / p) ** inv_pm1
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _w_cap(p, hi):
     """``dphi/dc`` at ``a = _A_REF hi``: the cap of the Newton weights for p > 2.
 
@@ -104,7 +104,7 @@ def _w_cap(p, hi):
     return a_ref / ((p - 1.0) * p * a_ref ** (p - 1.0))
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _dphi(a, c, p, w_cap):
     """``dphi/dc`` at a free point, capped at ``w_cap`` where it blows up (p > 2)."""
     if p == 2.0:
@@ -115,7 +115,7 @@ def _dphi(a, c, p, w_cap):
     return w if w < w_cap or p < 2.0 else w_cap
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _dcost(x, p):
     """``f'(x)`` for ``x >= 0``."""
     if p == 2.0:
@@ -178,7 +178,7 @@ def _evaluate(A, t, b0, b1, nu0, nu1, p, inv_pm1, lo, hi, gain0, gain1, w_nomina
     return g0, g1, h00, h01, h11
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _reserve(s, p, inv_pm1, w_nominal):
     """Reserve activation ``u = sign(s) phi(|s|)`` of ``s = T nu_j`` and its ``dphi/dc``."""
     x = _phi(abs(s), p, inv_pm1)
@@ -487,7 +487,7 @@ def _inside(A, t, lo, hi, margin, a_out):
     return det > (margin * margin + 1e-14 * tr) * tr
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _direction(A, t, i):
     """Length and unit direction ``(norm, ex, ey)`` of generator ``i`` (zeros if it vanishes)."""
     gx = A[t, 0, i]
@@ -711,7 +711,7 @@ def _face_eta(A, t, ex, ey, nx, ny, beta, p, lo, hi, tol, lam_min):
     return eta
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _is_parallel(A, t, j, nx, ny):
     ax = A[t, 0, j]
     ay = A[t, 1, j]
