@@ -389,9 +389,9 @@ def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
         f11 += a1 * a1
         s0 += abs(a0)
         s1 += abs(a1)
-    scale = max(abs(b0), abs(b1), s0 * hi, s1 * hi)
-    if scale == 0.0:
+    if s0 == 0.0 or s1 == 0.0 or hi == lo:  # a segment or a point: never proven inside
         return False, 0
+    scale = max(abs(b0), abs(b1), s0 * hi, s1 * hi)
     tol = rtol * scale
     reg_abs = _REG_ABS * 0.5 * (f00 + f11) + 1e-300
     shift = 1e-12 * (f00 + f11) + 1e-300
@@ -772,10 +772,15 @@ def solve_frames(
         strip = False
         outcome = 0
         iters = 0
-        if no_reserve:
+        if no_reserve and s0 > 0.0 and s1 > 0.0 and hi > lo:
             outside, outcome, iters = _newton_first(
                 A, t, b0, b1, p, lo, hi, tol, scale, max_iter, nu_out, a_out, u_out
             )
+        elif no_reserve:  # a segment or a point (a zero row, k = 1): test first
+            outside = _violation(A, t, b0, b1, lo, hi) > 0.0
+            if not outside:
+                outcome, iters = _newton(A, t, b0, b1, p, lo, hi, 0.0, 0.0, tol, max_iter, nu_out)
+                _primal(A, t, p, lo, hi, 0.0, 0.0, nu_out, a_out, u_out)
         elif gain0 <= 0.0:
             strip = _strip_violation(A, t, 0, b0, lo, hi) > 0.0
         elif gain1 <= 0.0:

@@ -238,7 +238,8 @@ def solve_checked(
         b2 = np.ascontiguousarray(b)
         gains2 = np.asarray(gains, dtype=np.float64)
     out = _batch(a2, b2, p, lo, hi, gains2)
-    _run_kernel(out)
+    # one coordinate: a segment, never proven inside in 2-D, so no fast path
+    _run_kernel(out, fast=k_in == 2)
     # FALLBACK, or a kernel-only code (> FALLBACK): a frame the kernel may not have solved
     doubtful = out.status >= SolveStatus.FALLBACK
     if doubtful.any():
@@ -273,7 +274,7 @@ def _workers(n: int) -> int:
     return max(1, min(cores, n // _PARALLEL_MIN_FRAMES))
 
 
-def _run_kernel(out: _Batch) -> None:
+def _run_kernel(out: _Batch, *, fast: bool = True) -> None:
     """Run the compiled kernels over all frames, in blocks on threads for large batches.
 
     At p = 2 without reserves the fast kernel (``solve_frames2``, cheap to compile) runs
@@ -284,7 +285,7 @@ def _run_kernel(out: _Batch) -> None:
     # numba: imported on first solve only
     from armrecruit.optimization import _kernels
 
-    if out.p == 2.0 and not out.gains.any():
+    if fast and out.p == 2.0 and not out.gains.any():
         _in_blocks(_kernels.solve_frames2, out, (out.lo, out.hi, _RTOL, _MAX_ITER))
         pending = np.flatnonzero(out.status == KERNEL_PENDING)
         if pending.size:
