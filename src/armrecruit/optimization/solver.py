@@ -26,6 +26,12 @@ Method (per frame, compiled by numba, see ``_kernels.py``):
    Newton steps on that 2x2 system, slightly shifted when the free set is rank deficient,
    with a strong-Wolfe line search on ``D``, end when ``|b - A a - T u|_inf <= rtol scale``.
    For p = 2 the dual is piecewise quadratic and the method terminates finitely.
+   Without reserves Newton runs before the test of step 1: a frame whose answer proves
+   ``b`` well inside ``Z`` (a 2x2 Gram bound on the slack of the free muscles, see
+   ``_kernels._inside``) skips that O(m^2) test, the answer being the one the test-first
+   order gives, bit for bit. At p = 2 this path has its own kernel (``solve_frames2``),
+   cheap to compile; the frames it cannot settle (inside but near the boundary, a few per
+   thousand) go to the general kernel.
 4. The rare frames where Newton stalls (p != 2: a muscle at the kink ``c = 0+`` of
    ``a(c)``, or a target within ~1e-5 N m inside the boundary; a few per million random
    frames) are verified and, where needed, solved again one
@@ -67,7 +73,7 @@ import numpy as np
 
 from armrecruit.optimization.checks import check_arrays, check_options, reserve_gains
 from armrecruit.optimization.kkt import kkt_residuals
-from armrecruit.optimization.status import KERNEL_CHECK, KERNEL_STRIP, SolveStatus
+from armrecruit.optimization.status import KERNEL_CHECK, KERNEL_PENDING, KERNEL_STRIP, SolveStatus
 
 # solve_checked is the package-internal entry of static.py (inputs already checked): public
 # within the package, not exported by it.
@@ -81,6 +87,8 @@ _MAX_ITER = 100
 # Batches of at least this many frames are split over threads (one block per core, each of
 # at least this size): below it, starting threads (~0.1 ms) costs more than it saves.
 _PARALLEL_MIN_FRAMES = 20_000
+# Blocks per thread (each of at least _PARALLEL_MIN_FRAMES frames), taken from a shared queue.
+_BLOCKS_PER_WORKER = 8
 # KKT residual (relative, see KKTResiduals) a fallback frame must meet to count as solved:
 # the accuracy the Newton frames reach with three decades to spare.
 _FALLBACK_KKT_RTOL = 1e-9
@@ -202,9 +210,10 @@ class _Batch:
 
 def _batch(a2: np.ndarray, b2: np.ndarray, p: float, lo: float, hi: float, gains) -> _Batch:
     n, _, m = a2.shape
+    # reserve and distance zeroed: the p = 2 kernel leaves them at 0 on the frames it solves
     return _Batch(
-        a2, b2, p, lo, hi, gains, np.empty((n, m)), np.empty((n, 2)), np.empty((n, 2)),
-        np.empty((n, 2)), np.empty(n), np.empty(n, dtype=np.int8), np.empty(n, dtype=np.int32),
+        a2, b2, p, lo, hi, gains, np.empty((n, m)), np.zeros((n, 2)), np.empty((n, 2)),
+        np.empty((n, 2)), np.zeros(n), np.empty(n, dtype=np.int8), np.empty(n, dtype=np.int32),
     )  # fmt: skip
 
 
@@ -229,7 +238,8 @@ def solve_checked(
         b2 = np.ascontiguousarray(b)
         gains2 = np.asarray(gains, dtype=np.float64)
     out = _batch(a2, b2, p, lo, hi, gains2)
-    _run_kernel(out)
+    # one coordinate: a segment, never proven inside in 2-D, so no fast path
+    _run_kernel(out, fast=k_in == 2)
     # FALLBACK, or a kernel-only code (> FALLBACK): a frame the kernel may not have solved
     doubtful = out.status >= SolveStatus.FALLBACK
     if doubtful.any():
@@ -264,40 +274,83 @@ def _workers(n: int) -> int:
     return max(1, min(cores, n // _PARALLEL_MIN_FRAMES))
 
 
-def _run_kernel(out: _Batch) -> None:
-    """Run the compiled kernel over all frames, in blocks on threads for large batches.
+def _run_kernel(out: _Batch, *, fast: bool = True) -> None:
+    """Run the compiled kernels over all frames, in blocks on threads for large batches.
 
-    The kernel releases the GIL (``nogil``) and frames are independent, so blocks of frames
-    solved side by side give bitwise the same answer as one pass; threads cost no extra
-    compile time, unlike numba's ``parallel=True``.
+    At p = 2 without reserves the fast kernel (``solve_frames2``, cheap to compile) runs
+    first; the frames it leaves (outside or near the boundary of the achievable set, a few
+    percent) go to the general kernel, ``solve_frames``, which is compiled (or loaded from
+    the cache) only when such a frame exists, and which gives them exactly its own answer.
     """
     # numba: imported on first solve only
-    from armrecruit.optimization._kernels import solve_frames
+    from armrecruit.optimization import _kernels
+
+    if fast and out.p == 2.0 and not out.gains.any():
+        _in_blocks(_kernels.solve_frames2, out, (out.lo, out.hi, _RTOL, _MAX_ITER))
+        pending = np.flatnonzero(out.status == KERNEL_PENDING)
+        if pending.size:
+            rest = _batch(out.a2[pending], out.b2[pending], out.p, out.lo, out.hi, out.gains)
+            _run_general(_kernels.solve_frames, rest)
+            for name in _OUTPUTS:
+                getattr(out, name)[pending] = getattr(rest, name)
+        return
+    _run_general(_kernels.solve_frames, out)
+
+
+# the _Batch arrays the kernels write, in their argument order
+_OUTPUTS = (
+    "activation", "reserve", "multiplier", "target", "distance", "status", "iterations"
+)  # fmt: skip
+
+
+def _run_general(kernel, out: _Batch) -> None:
+    """``solve_frames`` (any exponent, reserves) over the frames of ``out``."""
+    _in_blocks(
+        kernel,
+        out,
+        (out.p, out.lo, out.hi, float(out.gains[0]), float(out.gains[1]), _RTOL, _MAX_ITER),
+    )
+
+
+def _in_blocks(kernel, out: _Batch, options: tuple) -> None:
+    """``kernel(A, b, *options, *outputs)`` over all frames, in blocks on threads.
+
+    The kernels release the GIL (``nogil``) and frames are independent, so blocks of
+    frames solved side by side give bitwise the same answer as one pass; threads cost no
+    extra compile time, unlike numba's ``parallel=True``.
+    """
 
     def run(rows: slice | None) -> None:
-        arrays = [
-            out.a2, out.b2, out.activation, out.reserve, out.multiplier, out.target,
-            out.distance, out.status, out.iterations,
-        ]  # fmt: skip
+        arrays = [out.a2, out.b2, *(getattr(out, name) for name in _OUTPUTS)]
         if rows is not None:
             arrays = [arr[rows] for arr in arrays]
         a2, b2, *outputs = arrays
-        solve_frames(
-            a2, b2, out.p, out.lo, out.hi, float(out.gains[0]), float(out.gains[1]), _RTOL,
-            _MAX_ITER, *outputs,
-        )  # fmt: skip
+        kernel(a2, b2, *options, *outputs)
 
     n = len(out.b2)
     workers = _workers(n)
     if workers == 1:  # a motion of a few hundred frames: no views, no threads
         run(None)
         return
-    edges = np.linspace(0, n, workers + 1).astype(int)
-    blocks = [slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(edges)]
-    threads = [threading.Thread(target=run, args=(rows,)) for rows in blocks[1:]]
+    # more blocks than threads, taken in turn: a thread the OS holds back (a busy machine)
+    # leaves its share to the others instead of making them wait at the end
+    count = max(workers, min(_BLOCKS_PER_WORKER * workers, n // _PARALLEL_MIN_FRAMES))
+    edges = np.linspace(0, n, count + 1).astype(int)
+    blocks = iter([slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(edges)])
+    lock = threading.Lock()
+
+    def work() -> None:
+        while True:
+            with lock:
+                rows = next(blocks, None)
+            if rows is None:
+                return
+            run(rows)
+
+    threads = [threading.Thread(target=work) for _ in range(workers - 1)]
     for thread in threads:
         thread.start()
-    run(blocks[0])
+    work()
     for thread in threads:
         thread.join()
 
