@@ -4,6 +4,7 @@ and no function is longer than 60 lines of code without a reason written beside 
 from __future__ import annotations
 
 import ast
+import functools
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -24,6 +25,17 @@ def _modules() -> dict[str, Path]:
         name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
         modules[name] = path
     return modules
+
+
+@functools.cache
+def _parsed() -> dict[str, tuple[Path, list[str], ast.Module]]:
+    """Module -> (path, source lines, syntax tree): every module parsed once per process
+    (parsing and walking the whole package took seconds, and four tests read it)."""
+    parsed = {}
+    for name, path in _modules().items():
+        source = path.read_text(encoding="utf-8").splitlines()
+        parsed[name] = (path, source, ast.parse("\n".join(source)))
+    return parsed
 
 
 def _imported(node: ast.AST, module: str, is_package: bool, known: set[str]) -> Iterator[str]:
@@ -51,11 +63,10 @@ def _imported(node: ast.AST, module: str, is_package: bool, known: set[str]) -> 
 def import_graph() -> dict[str, set[str]]:
     """Module -> the package modules it imports anywhere (module level, functions,
     ``if TYPE_CHECKING`` blocks), excluding itself."""
-    modules = _modules()
-    known = set(modules)
+    parsed = _parsed()
+    known = set(parsed)
     graph: dict[str, set[str]] = {}
-    for name, path in modules.items():
-        tree = ast.parse(path.read_text(encoding="utf-8"))
+    for name, (path, _, tree) in parsed.items():
         is_package = path.name == "__init__.py"
         edges = {
             target
@@ -161,9 +172,8 @@ def _code_lines(node: ast.FunctionDef | ast.AsyncFunctionDef, source: list[str])
 
 def _long_functions() -> list[str]:
     long = []
-    for name, path in _modules().items():
-        source = path.read_text(encoding="utf-8").splitlines()
-        for node in ast.walk(ast.parse("\n".join(source))):
+    for name, (_, source, tree) in _parsed().items():
+        for node in ast.walk(tree):
             if not isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
                 continue
             nested = [

@@ -7,6 +7,7 @@ Both Lagrangians of a planar two-link arm with a hand load are derived with symp
 
 from __future__ import annotations
 
+import pytest
 import sympy as sp
 
 t = sp.symbols("t")
@@ -58,7 +59,11 @@ def _derive() -> tuple[list[sp.Expr], list[sp.Expr], dict]:
     return absolute, relative, {"absolute_on_relative": absolute_on_relative, "th": (th1, th2)}
 
 
-ABSOLUTE, RELATIVE, EXTRA = _derive()
+@pytest.fixture(scope="module")
+def derived() -> tuple[list[sp.Expr], list[sp.Expr], dict]:
+    """The derivation (seconds of sympy), run once by the worker that runs this module
+    rather than at import, which every xdist worker pays while collecting."""
+    return _derive()
 
 
 def _zero(expr: sp.Expr) -> bool:
@@ -67,25 +72,28 @@ def _zero(expr: sp.Expr) -> bool:
     return expanded == 0 or sp.trigsimp(expanded) == 0
 
 
-def test_study_m1_plus_m2_is_the_relative_shoulder_moment() -> None:
-    m1_abs, m2_abs = EXTRA["absolute_on_relative"]
-    tau_shoulder, tau_elbow = RELATIVE
+def test_study_m1_plus_m2_is_the_relative_shoulder_moment(derived) -> None:
+    _, relative, extra = derived
+    m1_abs, m2_abs = extra["absolute_on_relative"]
+    tau_shoulder, tau_elbow = relative
     assert _zero(tau_shoulder - (m1_abs + m2_abs))
     assert _zero(tau_elbow - m2_abs)
     assert _zero(m1_abs - (tau_shoulder - tau_elbow))
 
 
-def test_shoulder_plus_elbow_counts_the_elbow_twice() -> None:
-    m1_abs, m2_abs = EXTRA["absolute_on_relative"]
-    tau_shoulder, tau_elbow = RELATIVE
+def test_shoulder_plus_elbow_counts_the_elbow_twice(derived) -> None:
+    _, relative, extra = derived
+    m1_abs, m2_abs = extra["absolute_on_relative"]
+    tau_shoulder, tau_elbow = relative
     assert _zero(tau_shoulder + tau_elbow - (m1_abs + 2 * m2_abs))
     assert not _zero(tau_shoulder + tau_elbow - (m1_abs + m2_abs))
 
 
-def test_absolute_equation_has_the_studys_terms() -> None:
-    th1, th2 = EXTRA["th"]
+def test_absolute_equation_has_the_studys_terms(derived) -> None:
+    absolute, _, extra = derived
+    th1, th2 = extra["th"]
     dd1, dd2 = sp.diff(th1, t, 2), sp.diff(th2, t, 2)
-    m1_abs, m2_abs = (sp.expand(expr) for expr in ABSOLUTE)
+    m1_abs, m2_abs = (sp.expand(expr) for expr in absolute)
     m11 = sp.expand(m1_abs.coeff(dd1))
     m12 = sp.expand(m1_abs.coeff(dd2))
     m21 = sp.expand(m2_abs.coeff(dd1))
