@@ -11,6 +11,12 @@ from pathlib import Path
 
 import pytest
 
+# One BLAS thread per process: xdist already runs one worker per core, and OpenBLAS's own
+# threads (two per worker here) only spin against the other worker for the small matrices
+# the tests use (~10% of the CPU time of the BLAS-heavy modules). Set before numpy loads
+# (nothing imports it before this file); a value the caller set is kept.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SHARED_DIR = Path(os.environ.get("ARMRECRUIT_SHARED", REPO_ROOT.parent / "shared"))
 REFERENCE_DIR = SHARED_DIR / "reference"

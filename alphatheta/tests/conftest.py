@@ -12,11 +12,16 @@ failure, not a skip.
 from __future__ import annotations
 
 import io
+import os
 import pickle
 import subprocess
 import sys
 import zipfile
 from pathlib import Path
+
+# One BLAS thread per process, before numpy loads (as in tests/conftest.py: xdist already
+# runs a worker per core); a value the caller set is kept.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
 import pytest
