@@ -168,7 +168,7 @@ def synthetic_eeg(
     )
 
 
-@pytest.fixture()
+@pytest.fixture(scope="session")
 def make_synthetic():
     """Factory for synthetic EEG arrays (see :func:`synthetic_eeg`)."""
     return synthetic_eeg

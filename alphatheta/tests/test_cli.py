@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import errno
+import io
 import os
+import shutil
 from html.parser import HTMLParser
 
 import numpy as np
@@ -26,13 +29,38 @@ def _rows(path):
         return list(csv.DictReader(handle))
 
 
-@pytest.fixture()
-def pre_post(tmp_path, make_synthetic):
-    pre = tmp_path / "pre.csv"
-    post = tmp_path / "post.csv"
+def _pre_post_files(folder, make_synthetic):
+    pre = folder / "pre.csv"
+    post = folder / "post.csv"
     _write_csv(pre, ["O1", "O2"], make_synthetic(2, 30.0, FS_HZ, alpha_uv=10, theta_uv=5))
     _write_csv(post, ["O1", "O2"], make_synthetic(2, 30.0, FS_HZ, alpha_uv=7, theta_uv=7, seed=1))
     return pre, post
+
+
+@pytest.fixture()
+def pre_post(tmp_path, make_synthetic):
+    return _pre_post_files(tmp_path, make_synthetic)
+
+
+@pytest.fixture(scope="module")
+def default_compare(tmp_path_factory, make_synthetic):
+    """One ``compare PRE POST --fs 128`` run, shared by the tests that read its output or
+    need a previous output to replace (its figures make it the module's costliest step):
+    the output folder and what the command printed."""
+    root = tmp_path_factory.mktemp("default_compare")
+    pre, post = _pre_post_files(root, make_synthetic)
+    out = root / "cmp"
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        code = main(["compare", str(pre), str(post), "--fs", "128", "--out", str(out)])
+    assert code == 0
+    return out, printed.getvalue()
+
+
+def _previous_compare_output(default_compare, out):
+    """``out`` holding a copy of the shared compare run's output (marker included)."""
+    shutil.copytree(default_compare[0], out)
+    assert (out / "report.html").is_file() and (out / OUTPUT_MARKER).is_file()
 
 
 class _Collector(HTMLParser):
@@ -270,12 +298,8 @@ def _no_temporary_folders(parent):
     return [p.name for p in parent.iterdir() if p.name.startswith(".")] == []
 
 
-def test_compare_message_lists_every_file(pre_post, tmp_path, capsys):
-    out = tmp_path / "cmp"
-    assert (
-        main(["compare", str(pre_post[0]), str(pre_post[1]), "--fs", "128", "--out", str(out)]) == 0
-    )
-    stdout = capsys.readouterr().out
+def test_compare_message_lists_every_file(default_compare):
+    out, stdout = default_compare
     assert f"wrote report.html, summary.csv and windows.csv to {out}" in stdout
     assert {p.name for p in out.iterdir()} == {
         OUTPUT_MARKER,
@@ -308,12 +332,9 @@ def test_empty_folder_is_used(pre_post, tmp_path):
     assert _no_temporary_folders(tmp_path)
 
 
-def test_previous_output_is_replaced_whole(pre_post, tmp_path, capsys):
+def test_previous_output_is_replaced_whole(pre_post, default_compare, tmp_path, capsys):
     out = tmp_path / "res"
-    assert (
-        main(["compare", str(pre_post[0]), str(pre_post[1]), "--fs", "128", "--out", str(out)]) == 0
-    )
-    assert (out / "report.html").is_file()
+    _previous_compare_output(default_compare, out)
     assert main(["analyze", str(pre_post[0]), "--fs", "128", "--out", str(out)]) == 0
     assert sorted(p.name for p in out.iterdir()) == [
         OUTPUT_MARKER,
@@ -354,11 +375,11 @@ def test_out_that_is_a_file_is_refused(pre_post, tmp_path, capsys):
     assert out.read_text() == "x"
 
 
-def test_failed_final_rename_restores_previous_output(pre_post, tmp_path, monkeypatch, capsys):
+def test_failed_final_rename_restores_previous_output(
+    pre_post, default_compare, tmp_path, monkeypatch, capsys
+):
     out = tmp_path / "res"
-    assert (
-        main(["compare", str(pre_post[0]), str(pre_post[1]), "--fs", "128", "--out", str(out)]) == 0
-    )
+    _previous_compare_output(default_compare, out)
     before = sorted(p.name for p in out.iterdir())
     real_rename = os.rename
 
