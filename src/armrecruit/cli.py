@@ -187,27 +187,30 @@ def _run_moments(args: argparse.Namespace) -> int:
 
 
 def _run_analyze(args: argparse.Namespace) -> int:
-    from armrecruit.export import check_output_destination, write_analysis
+    from armrecruit.export import analyze_to_files, check_output_destination, write_analysis
     from armrecruit.pipeline import analyze
-
-    check_output_destination(args.out, inputs=[args.motion])
-    result = analyze(
-        args.motion,
-        model=args.model,
-        loads_kg=args.load_kg,
-        settings=settings_from_args(args),
-        **_motion_kwargs(args),
-    )
     from armrecruit.report.analysis import summary_text
 
-    write_analysis(
-        result,
-        args.out,
-        inputs=[args.motion],
-        report=not args.no_report,
-        figure_format=args.figure_format,
-        format=args.format,
-    )
+    check_output_destination(args.out, inputs=[args.motion])
+    options = {
+        "model": args.model,
+        "loads_kg": args.load_kg,
+        "settings": settings_from_args(args),
+        **_motion_kwargs(args),
+    }
+    if args.no_report:  # the files only: a long motion is streamed to them block by block
+        result: Any = analyze_to_files(
+            args.motion, args.out, inputs=[args.motion], format=args.format, **options
+        )
+    else:
+        result = analyze(args.motion, **options)
+        write_analysis(
+            result,
+            args.out,
+            inputs=[args.motion],
+            figure_format=args.figure_format,
+            format=args.format,
+        )
     print(summary_text(result))
     where = "" if args.no_report else f"; report: {Path(args.out) / 'report.html'}"
     print(f"{PROG}: wrote {len(result.cases)} load case(s) to {args.out}{where}")

@@ -10,6 +10,9 @@ all, and returns what it wrote.
                             ``joint_moments.sto``
 ``write_analysis``          ``armrecruit analyze``: per load the ``.sto`` results and
                             ``frame_status.csv``, plus ``summary.csv`` (and a report)
+``analyze_to_files``        ``armrecruit analyze --no-report``: the same files, a long
+                            motion streamed block of frames by block
+                            (``AnalysisFileStream``)
 ``write_reproduction``      ``armrecruit reproduce``: both passive settings, the tables,
                             the figures and the report
 ==========================  ==============================================================
@@ -22,9 +25,12 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from armrecruit.analysis.averages import add_rows
 from armrecruit.io.results import (
+    MUSCLE_TABLES,
+    FrameStatusStream,
     atomic_output_dir,
     check_output_destination,
     load_folder_name,
@@ -35,10 +41,22 @@ from armrecruit.io.results import (
     write_moments,
     write_muscle_results,
 )
-from armrecruit.results import SUMMARY_COLUMNS, AnalysisResult, MomentsResult, summarize_cases
+from armrecruit.io.storage_stream import TableStream
+from armrecruit.results import (
+    SUMMARY_COLUMNS,
+    AnalysisResult,
+    AnalysisTotals,
+    CaseResult,
+    CaseTotals,
+    FrameSpan,
+    MomentsResult,
+    summarize_cases,
+)
 from armrecruit.study_result import REPRODUCE_SUMMARY_COLUMNS, SOLVER_COLUMNS, ReproductionResult
 
 __all__ = [
+    "AnalysisFileStream",
+    "analyze_to_files",
     "check_output_destination",
     "write_analysis",
     "write_analysis_files",
@@ -52,6 +70,11 @@ __all__ = [
 ]
 
 Inputs = Iterable[str | Path | None]
+
+if TYPE_CHECKING:  # pragma: no cover
+    from armrecruit.dynamics.inverse import JointMoments
+    from armrecruit.kinematics.derivatives import Kinematics
+    from armrecruit.settings import AnalysisSettings
 
 
 def _provenance(model: str, load_kg: float, settings: object, source: str) -> dict[str, str]:
@@ -121,6 +144,237 @@ def write_analysis_files(
             write_csv(Path(folder) / "summary.csv", SUMMARY_COLUMNS, summarize_cases(result.cases))
         )
     return written
+
+
+class AnalysisFileStream:
+    """The files of :func:`write_analysis_files` (no subfolder), written block by block.
+
+    Opening writes each case's ``kinematics`` and ``joint_moments`` tables (known for the
+    whole motion) and opens its muscle tables and frame status; :meth:`append` writes the
+    next block of frames of every case and adds it to the case's totals; :meth:`close`
+    finishes every file, writes ``summary.csv`` and returns the totals. The ``.sto`` and
+    CSV files have the bytes :func:`write_analysis_files` writes; a ``.parquet`` muscle
+    table has one row group per block (the same columns, metadata and values).
+
+    Parameters
+    ----------
+    folder : Path
+        An existing, empty staging folder (:func:`atomic_output_dir`).
+    model_name, source : str
+        Recorded in every header, as :func:`write_analysis_files`.
+    kinematics : Kinematics
+    moments : sequence of JointMoments
+        One per load case, in order.
+    settings : AnalysisSettings
+    muscle_names : sequence of str
+    format : {"sto", "parquet"}
+    """
+
+    def __init__(
+        self,
+        folder: Path,
+        *,
+        model_name: str,
+        kinematics: Kinematics,
+        moments: Sequence[JointMoments],
+        settings: AnalysisSettings,
+        muscle_names: Sequence[str],
+        source: str = "",
+        format: str = "sto",
+    ) -> None:
+        self.folder, self.model_name, self.source = Path(folder), model_name, source
+        self.time_s, self.settings = kinematics.time_s, settings
+        self._moments = tuple(moments)
+        self._streams: list[tuple[list[TableStream], FrameStatusStream]] = []
+        self._totals: list[dict[str, Any]] = []
+        self._text = format == "sto"
+        kinematics_file: Path | None = None
+        for case in self._moments:
+            case_folder = self.folder / load_folder_name(case.load_kg)
+            case_folder.mkdir()
+            meta = _provenance(model_name, case.load_kg, settings, source)
+            path = write_kinematics(
+                case_folder, kinematics, metadata=meta, format=format, rows_of=kinematics_file
+            )
+            kinematics_file = kinematics_file or path
+            write_moments(case_folder, case, metadata=meta, format=format)
+            tables = [
+                TableStream(
+                    case_folder / f"{stem}.{format}",
+                    title,
+                    self.time_s,
+                    muscle_names,
+                    metadata=meta,
+                    format=format,
+                )
+                for stem, title in MUSCLE_TABLES
+            ]
+            status = FrameStatusStream(case_folder, self.time_s, metadata=meta, format=format)
+            self._streams.append((tables, status))
+            self._totals.append({"infeasible": FrameSpan(), "unconverged": FrameSpan()})
+
+    def append(self, rows: slice, cases: Sequence[CaseResult]) -> None:
+        """Write frames ``rows`` (the next block) of every case: ``cases`` their solves."""
+        for (tables, status), totals, case in zip(self._streams, self._totals, cases, strict=True):
+            result = case.optimization
+            values = (result.muscle_force_n, result.activation, case.capacity.passive_force_n)
+            for table, data in zip(tables, values, strict=True):
+                table.append(rows, data)
+            status.append(rows, result)
+            _add_block(totals, case)
+
+    def close(self) -> AnalysisTotals:
+        """Finish every file and write ``summary.csv``; returns the run's totals."""
+        for tables, status in self._streams:
+            for table in tables:
+                table.close()
+            status.close()
+        n = self.time_s.size
+        cases = tuple(
+            CaseTotals(
+                load_kg=moments.load_kg,
+                passive=self.settings.passive,
+                muscle_names=totals["muscle_names"],
+                n_frames=n,
+                avg_force_n=totals["sum_force"] / n,
+                max_force_n=totals["max_force"],
+                avg_activation=totals["sum_activation"] / n,
+                max_activation=totals["max_activation"],
+                infeasible=totals["infeasible"],
+                unconverged=totals["unconverged"],
+            )
+            for moments, totals in zip(self._moments, self._totals, strict=True)
+        )
+        result = AnalysisTotals(model_name=self.model_name, cases=cases, source=self.source)
+        write_csv(self.folder / "summary.csv", SUMMARY_COLUMNS, result.summary_rows())
+        return result
+
+    def abort(self) -> None:
+        """Close every file unfinished (the staging folder is discarded)."""
+        for tables, status in self._streams:
+            for table in tables:
+                table.abort()
+            status.abort()
+
+
+def _add_block(totals: dict[str, Any], case: CaseResult) -> None:
+    """Add a block of a case's frames to its running ``totals``: sums
+    row after row (:func:`~armrecruit.analysis.averages.add_rows`), maxima, flagged frames."""
+    import numpy as np
+
+    result = case.optimization
+    time_s = case.time_s
+    block = {"force": result.muscle_force_n, "activation": result.activation}
+    for key, values in block.items():
+        if f"sum_{key}" not in totals:
+            totals[f"sum_{key}"] = np.zeros(values.shape[1])
+            totals[f"max_{key}"] = values.max(axis=0)
+        totals[f"sum_{key}"] = add_rows(totals[f"sum_{key}"], values)
+        totals[f"max_{key}"] = np.maximum(totals[f"max_{key}"], values.max(axis=0))
+    totals["muscle_names"] = result.muscle_names
+    for key, frames in (
+        ("infeasible", case.infeasible_frames),
+        ("unconverged", case.unconverged_frames),
+    ):
+        totals[key] = totals[key].then(FrameSpan.of(time_s, frames))
+
+
+def analyze_to_files(
+    motion: Any,
+    out: str | Path,
+    *,
+    inputs: Inputs = (),
+    format: str = "sto",
+    stream_above_frames: int | None = None,
+    block_frames: int | None = None,
+    **options: Any,
+) -> AnalysisTotals:
+    """:func:`armrecruit.pipeline.analyze` and its files without a report, in ``out``
+    (replaced atomically): what ``armrecruit analyze --no-report`` writes.
+
+    A motion of more than ``stream_above_frames`` frames (default
+    :data:`armrecruit.solve.STACKED_MAX_FRAMES`, 2**18) is streamed: kinematics and joint
+    moments are computed on the whole motion (the zero-lag filters need it), then for each
+    block of ``block_frames`` frames (default :data:`armrecruit.solve.BLOCK_FRAMES`) the
+    muscle geometry and capacity are evaluated and every load case solved
+    (:func:`armrecruit.pipeline.solve_blocks`), its rows appended to the files open in the
+    staging folder (:class:`AnalysisFileStream`) and its totals added; the per-frame
+    results of the whole motion are never held. The text files are byte for byte those of
+    :func:`write_analysis`; a Parquet muscle table has one row group per block.
+
+    The whole motion is solved at once instead (:func:`write_analysis`) when it is shorter,
+    sampled non-uniformly or the model has one muscle (block sums would not give the time
+    averages bitwise), or when a block raises a range warning (the warning then names the
+    whole motion's frames, as :func:`armrecruit.pipeline.analyze` gives it).
+
+    Parameters
+    ----------
+    motion :
+        As :func:`armrecruit.pipeline.analyze`.
+    out : path
+        The output folder.
+    inputs : iterable of path
+        Input files, which must not lie inside ``out``.
+    format : {"sto", "parquet"}
+    stream_above_frames, block_frames : int, optional
+    **options
+        ``model``, ``loads_kg``, ``settings``, ``angle_unit``, ``column_map``,
+        ``fixed_rad`` of :func:`armrecruit.pipeline.prepare_analysis`.
+
+    Returns
+    -------
+    AnalysisTotals
+        What ``summary.csv``, the terminal summary and the status line report.
+    """
+    from armrecruit.analysis.averages import uniform_sampling
+    from armrecruit.pipeline import prepare_analysis, solve_prepared
+    from armrecruit.solve import BLOCK_FRAMES, STACKED_MAX_FRAMES
+
+    inputs = list(inputs)
+    prepared = prepare_analysis(motion, **options)
+    time_s = prepared.kinematics.time_s
+    above = STACKED_MAX_FRAMES if stream_above_frames is None else stream_above_frames
+    if (
+        time_s.size > above
+        and len(prepared.arm.require_muscles().names) >= 2
+        and uniform_sampling(time_s)
+    ):
+        totals = _stream_analysis(prepared, out, inputs, format, block_frames or BLOCK_FRAMES)
+        if totals is not None:
+            return totals
+    result = solve_prepared(prepared)
+    write_analysis(result, out, inputs=inputs, report=False, format=format)
+    return AnalysisTotals.of(result)
+
+
+def _stream_analysis(
+    prepared: Any, out: str | Path, inputs: list, format: str, block_frames: int
+) -> AnalysisTotals | None:
+    """Stream ``prepared`` into ``out`` (:func:`analyze_to_files`); None, and nothing
+    written, when a block raised a range warning."""
+    from armrecruit.pipeline import RangeWarningInBlock, solve_blocks
+
+    try:
+        with atomic_output_dir(out, inputs=inputs) as staging:
+            stream = AnalysisFileStream(
+                staging,
+                model_name=prepared.arm.model.name,
+                kinematics=prepared.kinematics,
+                moments=prepared.moments,
+                settings=prepared.settings,
+                muscle_names=prepared.arm.require_muscles().names,
+                source=prepared.source,
+                format=format,
+            )
+            try:
+                for rows, cases in solve_blocks(prepared, block_frames):
+                    stream.append(rows, cases)
+                return stream.close()
+            except BaseException:
+                stream.abort()
+                raise
+    except RangeWarningInBlock:
+        return None
 
 
 def write_analysis_report(

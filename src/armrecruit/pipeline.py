@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
@@ -34,22 +35,32 @@ from armrecruit.io.trajectory import Trajectory, read_trajectory
 from armrecruit.kinematics.derivatives import Kinematics, compute_kinematics
 from armrecruit.model.checks import warn_outside_ranges
 from armrecruit.model.model import ArmModel
-from armrecruit.results import AnalysisResult, MomentsResult
+from armrecruit.results import AnalysisResult, CaseResult, MomentsResult
 from armrecruit.settings import (
     AccelerationSource,
     AnalysisSettings,
     DerivativeMethod,
     resolve_settings,
 )
-from armrecruit.solve import solve_cases
+from armrecruit.solve import (
+    BLOCK_FRAMES,
+    armrecruit_warned,
+    issue_once,
+    solve_cases,
+)
 
 __all__ = [
     "ModelLike",
     "Motion",
+    "PreparedAnalysis",
+    "RangeWarningInBlock",
     "analyze",
     "compute_joint_moments",
     "load_motion",
+    "prepare_analysis",
     "prepare_kinematics",
+    "solve_blocks",
+    "solve_prepared",
     "validate_loads",
 ]
 
@@ -346,6 +357,54 @@ lowpass_hz, derivatives, accelerations_from, kinematics : optional
         accelerations_from=accelerations_from,
         kinematics=kinematics,
     )
+    prepared = prepare_analysis(
+        motion,
+        model=model,
+        loads_kg=loads_kg,
+        settings=chosen,
+        angle_unit=angle_unit,
+        column_map=column_map,
+        fixed_rad=fixed_rad,
+    )
+    return solve_prepared(prepared)
+
+
+# --------------------------------------------------------------------------- block by block
+@dataclass(frozen=True)
+class PreparedAnalysis:
+    """An analysis up to the muscles: what every block of frames of a streamed run shares.
+
+    Attributes
+    ----------
+    arm : BuiltArm
+    kinematics : Kinematics
+        The whole motion's (the zero-lag filters need all of it).
+    moments : tuple of JointMoments
+        Each load case's, on every frame.
+    settings : AnalysisSettings
+    source : str
+    """
+
+    arm: BuiltArm
+    kinematics: Kinematics
+    moments: tuple[JointMoments, ...]
+    settings: AnalysisSettings
+    source: str = ""
+
+
+def prepare_analysis(
+    motion: Motion,
+    *,
+    model: ModelLike = "paper",
+    loads_kg: float | Iterable[float] = (0.0,),
+    settings: AnalysisSettings | None = None,
+    angle_unit: Literal["deg", "rad"] | None = None,
+    column_map: Mapping[str, str] | None = None,
+    fixed_rad: Mapping[str, float] | None = None,
+) -> PreparedAnalysis:
+    """Read the motion, its kinematics and each load's joint moments (:func:`analyze` up
+    to the muscles); the parameters are :func:`analyze`'s."""
+    chosen = resolve_settings(settings)
     arm = resolve_arm(model)
     arm.require_muscles()
     loads = validate_loads(loads_kg)
@@ -353,11 +412,76 @@ lowpass_hz, derivatives, accelerations_from, kinematics : optional
         motion, angle_unit=angle_unit, column_map=column_map, fixed_rad=fixed_rad
     )
     kinematics = prepare_kinematics(trajectory, arm, settings=chosen)
-    moments = [_inverse_dynamics(arm, kinematics, load) for load in loads]
+    moments = tuple(_inverse_dynamics(arm, kinematics, load) for load in loads)
+    return PreparedAnalysis(arm, kinematics, moments, chosen, trajectory.source)
+
+
+def solve_prepared(prepared: PreparedAnalysis) -> AnalysisResult:
+    """Every frame of every load case of ``prepared``, in one :func:`solve_cases`."""
     return AnalysisResult(
-        model=arm.model,
-        kinematics=kinematics,
-        settings=chosen,
-        cases=solve_cases(arm, kinematics, moments, chosen),
-        source=trajectory.source,
+        model=prepared.arm.model,
+        kinematics=prepared.kinematics,
+        settings=prepared.settings,
+        cases=solve_cases(prepared.arm, prepared.kinematics, prepared.moments, prepared.settings),
+        source=prepared.source,
+    )
+
+
+class RangeWarningInBlock(Exception):
+    """A block of frames raised a range warning (:func:`solve_blocks`): its text would name
+    the block's frames, not the motion's."""
+
+
+def solve_blocks(
+    prepared: PreparedAnalysis, block_frames: int = BLOCK_FRAMES
+) -> Iterator[tuple[slice, tuple[CaseResult, ...]]]:
+    """Each block of ``block_frames`` frames, and every load case solved on it
+    (:func:`solve_cases`: muscle geometry, capacity and the solve of the block only).
+
+    Frames are independent, so the blocks' results are bitwise those of one solve. Other
+    warnings are issued once each after the last block (as one whole solve issues them).
+
+    Raises
+    ------
+    RangeWarningInBlock
+        A block raised an armrecruit warning (an angle outside a fitted range); nothing of
+        it is issued: solve the whole motion (:func:`solve_prepared`) for the warning.
+    """
+    import warnings
+
+    caught: list[warnings.WarningMessage] = []
+    n_frames = prepared.kinematics.time_s.size
+    for start in range(0, n_frames, block_frames):
+        rows = slice(start, min(start + block_frames, n_frames))
+        with warnings.catch_warnings(record=True) as recorded:
+            warnings.simplefilter("always")
+            cases = solve_cases(
+                prepared.arm,
+                _kinematics_rows(prepared.kinematics, rows),
+                [_moments_rows(m, rows) for m in prepared.moments],
+                prepared.settings,
+            )
+        if armrecruit_warned(recorded):
+            raise RangeWarningInBlock
+        caught += recorded
+        yield rows, cases
+    issue_once(caught)
+
+
+def _kinematics_rows(kinematics: Kinematics, rows: slice) -> Kinematics:
+    return Kinematics(
+        time_s=kinematics.time_s[rows],
+        q_rad=kinematics.q_rad[rows],
+        qd_rad_s=kinematics.qd_rad_s[rows],
+        qdd_rad_s2=kinematics.qdd_rad_s2[rows],
+        names=kinematics.names,
+    )
+
+
+def _moments_rows(moments: JointMoments, rows: slice) -> JointMoments:
+    return JointMoments(
+        time_s=moments.time_s[rows],
+        moment_n_m=moments.moment_n_m[rows],
+        names=moments.names,
+        load_kg=moments.load_kg,
     )

@@ -34,7 +34,10 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = [
     "SUMMARY_COLUMNS",
     "AnalysisResult",
+    "AnalysisTotals",
     "CaseResult",
+    "CaseTotals",
+    "FrameSpan",
     "MomentsResult",
     "case_label",
     "find_load",
@@ -61,9 +64,13 @@ def frames_text(label: str, time_s: np.ndarray, frames: np.ndarray) -> str:
     (``label`` names the case, e.g. :func:`case_label`); every command says it this way."""
     if frames.size == 0:
         return f"{label}: no frames"
-    first, last = float(time_s[frames[0]]), float(time_s[frames[-1]])
-    span = f"t = {first:.4g} s" if frames.size == 1 else f"t = {first:.4g} s to {last:.4g} s"
-    return f"{label}: {frames.size} frame{'s' if frames.size > 1 else ''}, {span}"
+    return _frames_text(label, frames.size, float(time_s[frames[0]]), float(time_s[frames[-1]]))
+
+
+def _frames_text(label: str, count: int, first: float, last: float) -> str:
+    """:func:`frames_text` of ``count`` > 0 frames from ``first`` to ``last`` s."""
+    span = f"t = {first:.4g} s" if count == 1 else f"t = {first:.4g} s to {last:.4g} s"
+    return f"{label}: {count} frame{'s' if count > 1 else ''}, {span}"
 
 
 def _html_table(header: Sequence[str], rows: Sequence[Sequence[Any]], caption: str) -> str:
@@ -387,25 +394,7 @@ class AnalysisResult:
 
     def status_text(self) -> str | None:
         """One line on the frames that are not valid solutions, or None when all are."""
-        infeasible = [
-            frames_text(case_label(c.load_kg, c.passive), c.time_s, c.infeasible_frames)
-            for c in self.cases
-            if c.infeasible_frames.size
-        ]
-        unconverged = [
-            frames_text(case_label(c.load_kg, c.passive), c.time_s, c.unconverged_frames)
-            for c in self.cases
-            if c.unconverged_frames.size
-        ]
-        parts = []
-        if infeasible:
-            parts.append(
-                "infeasible frames (the muscles cannot produce the moments): "
-                + "; ".join(infeasible)
-            )
-        if unconverged:
-            parts.append("frames where the solver did not converge: " + "; ".join(unconverged))
-        return " | ".join(parts) + "; see frame_status.csv" if parts else None
+        return AnalysisTotals.of(self).status_text()
 
     def summary_rows(self) -> list[dict[str, Any]]:
         """One row per case and muscle (``summary.csv``; :data:`SUMMARY_COLUMNS`)."""
@@ -494,25 +483,143 @@ def summarize_cases(cases: Sequence[CaseResult]) -> list[dict[str, Any]]:
     ``max_activation`` are maxima over the frames; ``infeasible_frames`` counts the frames of
     the case that the muscles cannot hold (the same for every muscle of the case).
     """
-    rows: list[dict[str, Any]] = []
-    for case in cases:
-        result = case.optimization
-        avg_force = time_average(result.muscle_force_n, case.time_s)
-        max_force = result.muscle_force_n.max(axis=0)
-        max_activation = result.activation.max(axis=0)
-        avg_activation = time_average(result.activation, case.time_s)
-        infeasible = int(np.count_nonzero(~result.feasible))
-        for i, muscle in enumerate(result.muscle_names):
-            rows.append(
-                {
-                    "muscle": muscle,
-                    "load_kg": case.load_kg,
-                    "passive": case.passive,
-                    "avg_force_n": float(avg_force[i]),
-                    "max_force_n": float(max_force[i]),
-                    "max_activation": float(max_activation[i]),
-                    "avg_activation": float(avg_activation[i]),
-                    "infeasible_frames": infeasible,
-                }
+    return [row for case in cases for row in CaseTotals.of(case).summary_rows()]
+
+
+# --------------------------------------------------------------------------- totals of a run
+@dataclass(frozen=True)
+class FrameSpan:
+    """Flagged frames of a case, as messages name them: their count, first and last time."""
+
+    count: int = 0
+    first_s: float = 0.0
+    last_s: float = 0.0
+
+    @classmethod
+    def of(cls, time_s: np.ndarray, frames: np.ndarray) -> FrameSpan:
+        """The span of ``frames`` (indices into ``time_s``)."""
+        if frames.size == 0:
+            return cls()
+        return cls(int(frames.size), float(time_s[frames[0]]), float(time_s[frames[-1]]))
+
+    def then(self, later: FrameSpan) -> FrameSpan:
+        """This span followed by ``later`` (a span of frames after all of these)."""
+        if not self.count or not later.count:
+            return later if not self.count else self
+        return FrameSpan(self.count + later.count, self.first_s, later.last_s)
+
+    def text(self, label: str) -> str:
+        """``"5 kg: 3 frames, t = 0.983 s to 1 s"`` (:func:`frames_text`)."""
+        if not self.count:
+            return f"{label}: no frames"
+        return _frames_text(label, self.count, self.first_s, self.last_s)
+
+
+@dataclass(frozen=True)
+class CaseTotals:
+    """What ``summary.csv``, the terminal summary and the status line need of one case:
+    per muscle averages and maxima over the frames, and the flagged frames.
+
+    Built from a :class:`CaseResult` (:meth:`of`) or block by block by the streaming file
+    path (:func:`armrecruit.pipeline.analyze_to_files`), with the same values.
+    """
+
+    load_kg: float
+    passive: bool
+    muscle_names: tuple[str, ...]
+    n_frames: int
+    avg_force_n: np.ndarray
+    max_force_n: np.ndarray
+    avg_activation: np.ndarray
+    max_activation: np.ndarray
+    infeasible: FrameSpan
+    unconverged: FrameSpan
+
+    @classmethod
+    def of(cls, case: CaseResult) -> CaseTotals:
+        result, time_s = case.optimization, case.time_s
+        return cls(
+            load_kg=case.load_kg,
+            passive=case.passive,
+            muscle_names=result.muscle_names,
+            n_frames=int(time_s.size),
+            avg_force_n=time_average(result.muscle_force_n, time_s),
+            max_force_n=result.muscle_force_n.max(axis=0),
+            avg_activation=time_average(result.activation, time_s),
+            max_activation=result.activation.max(axis=0),
+            infeasible=FrameSpan.of(time_s, case.infeasible_frames),
+            unconverged=FrameSpan.of(time_s, case.unconverged_frames),
+        )
+
+    def peaks(self) -> dict[str, tuple[float, float, float]]:
+        """Per muscle: (peak activation, mean activation, peak force in N), as
+        :meth:`CaseResult.peaks`."""
+        return {
+            name: (
+                max(float(self.max_activation[i]), 0.0),
+                float(self.avg_activation[i]),
+                max(float(self.max_force_n[i]), 0.0),
             )
-    return rows
+            for i, name in enumerate(self.muscle_names)
+        }
+
+    def summary_rows(self) -> list[dict[str, Any]]:
+        """The case's rows of ``summary.csv`` (:data:`SUMMARY_COLUMNS`)."""
+        return [
+            {
+                "muscle": muscle,
+                "load_kg": self.load_kg,
+                "passive": self.passive,
+                "avg_force_n": float(self.avg_force_n[i]),
+                "max_force_n": float(self.max_force_n[i]),
+                "max_activation": float(self.max_activation[i]),
+                "avg_activation": float(self.avg_activation[i]),
+                "infeasible_frames": self.infeasible.count,
+            }
+            for i, muscle in enumerate(self.muscle_names)
+        ]
+
+
+@dataclass(frozen=True)
+class AnalysisTotals:
+    """The totals of every case of a run (:class:`CaseTotals`): what ``analyze`` prints and
+    writes into ``summary.csv``, without the per-frame arrays."""
+
+    model_name: str
+    cases: tuple[CaseTotals, ...]
+    source: str = ""
+
+    @classmethod
+    def of(cls, result: AnalysisResult) -> AnalysisTotals:
+        cases = tuple(CaseTotals.of(case) for case in result.cases)
+        return cls(model_name=result.model.name, cases=cases, source=result.source)
+
+    @property
+    def all_feasible(self) -> bool:
+        return all(not case.infeasible.count for case in self.cases)
+
+    def summary_rows(self) -> list[dict[str, Any]]:
+        """One row per case and muscle (``summary.csv``; :data:`SUMMARY_COLUMNS`)."""
+        return [row for case in self.cases for row in case.summary_rows()]
+
+    def status_text(self) -> str | None:
+        """One line on the frames that are not valid solutions, or None when all are."""
+        infeasible = [
+            c.infeasible.text(case_label(c.load_kg, c.passive))
+            for c in self.cases
+            if c.infeasible.count
+        ]
+        unconverged = [
+            c.unconverged.text(case_label(c.load_kg, c.passive))
+            for c in self.cases
+            if c.unconverged.count
+        ]
+        parts = []
+        if infeasible:
+            parts.append(
+                "infeasible frames (the muscles cannot produce the moments): "
+                + "; ".join(infeasible)
+            )
+        if unconverged:
+            parts.append("frames where the solver did not converge: " + "; ".join(unconverged))
+        return " | ".join(parts) + "; see frame_status.csv" if parts else None

@@ -43,7 +43,14 @@ from armrecruit.optimization.static import (
 from armrecruit.results import CaseResult
 from armrecruit.settings import AnalysisSettings
 
-__all__ = ["BLOCK_FRAMES", "STACKED_MAX_FRAMES", "solve_cases", "stack_frames"]
+__all__ = [
+    "BLOCK_FRAMES",
+    "STACKED_MAX_FRAMES",
+    "armrecruit_warned",
+    "issue_once",
+    "solve_cases",
+    "stack_frames",
+]
 
 #: Frames over all cases up to which the cases are stacked into one solve (2**18: the
 #: stacked inputs and the solver's temporaries stay near 150 MB; the 10^5-frame benchmark
@@ -183,17 +190,17 @@ def _evaluate_muscles(
             warnings.simplefilter("always")
             joined = _evaluate_in_blocks(muscles, q, qd, options, caught)
         if joined is not None:
-            _issue_once(caught)
+            issue_once(caught)
             return joined
     return muscles.evaluate(q, qd, **options)
 
 
-def _ours(caught: list[warnings.WarningMessage]) -> bool:
+def armrecruit_warned(caught: list[warnings.WarningMessage]) -> bool:
     """Whether armrecruit warned (a range warning: its text is about the frames it saw)."""
     return any(issubclass(w.category, ArmRecruitWarning) for w in caught)
 
 
-def _issue_once(caught: list[warnings.WarningMessage]) -> None:
+def issue_once(caught: list[warnings.WarningMessage]) -> None:
     """Issue the other warnings the blocks recorded (a library's, say numpy's overflow),
     each distinct one once, from where it was raised, as one whole evaluation raises it."""
     seen = set()
@@ -214,7 +221,7 @@ def _evaluate_in_blocks(
     full: tuple[dict[str, np.ndarray], dict[str, np.ndarray]] = ({}, {})
     for rows in _blocks(n_frames):
         part = muscles.evaluate(q[rows], qd[rows], **options)
-        if _ours(caught):
+        if armrecruit_warned(caught):
             return None
         first = part if first is None else first
         for into, values in zip(full, part, strict=True):

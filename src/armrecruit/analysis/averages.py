@@ -6,7 +6,7 @@ import numpy as np
 
 from armrecruit.errors import InputError
 
-__all__ = ["frame_weights_s", "time_average"]
+__all__ = ["add_rows", "frame_weights_s", "time_average", "uniform_sampling"]
 
 # Frame intervals within this fraction of each other count as uniform sampling: absorbs
 # the rounding of times printed with 8 decimals (0.00833333 s in OpenSim's arm26 .mot file
@@ -78,10 +78,30 @@ def time_average(values: np.ndarray, time_s: np.ndarray) -> np.ndarray:
         raise InputError("expected at least one frame; found none; fix: pass a motion")
     if time_s.size < 2:
         return values.mean(axis=0)
-    interval = np.diff(time_s)
-    if np.all(np.abs(interval - interval[0]) <= _UNIFORM_RTOL * abs(interval[0])):
+    if uniform_sampling(time_s):
         return values.mean(axis=0)
+    interval = np.diff(time_s)
     weights = frame_weights_s(time_s)
     weights[0] += 0.5 * interval[0]
     weights[-1] += 0.5 * interval[-1]
     return np.tensordot(weights, values, axes=(0, 0)) / weights.sum()
+
+
+def uniform_sampling(time_s: np.ndarray) -> bool:
+    """Whether the frame intervals are equal within a relative 1e-5 (then
+    :func:`time_average` is the frame mean, ``values.mean(axis=0)``)."""
+    interval = np.diff(np.asarray(time_s, dtype=float))
+    if interval.size == 0:
+        return True
+    return bool(np.all(np.abs(interval - interval[0]) <= _UNIFORM_RTOL * abs(interval[0])))
+
+
+def add_rows(total: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """``total`` plus the rows of ``values`` (n, c), added one row after the other.
+
+    The sum of a C-ordered (n, c >= 2) array over axis 0 (``values.sum(axis=0)``, and so
+    ``values.mean(axis=0) * n``) adds its rows in order, so adding the blocks of a motion
+    with this function gives bitwise that sum (``tests/analysis/test_averages_blocks.py``);
+    the streaming file path (:func:`armrecruit.pipeline.analyze_to_files`) averages so.
+    """
+    return np.add.reduce(np.concatenate([total[np.newaxis], values], axis=0), axis=0)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
@@ -50,7 +50,9 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "FORMATS",
+    "MUSCLE_TABLES",
     "OUTPUT_MARKER",
+    "FrameStatusStream",
     "atomic_output_dir",
     "check_output_destination",
     "load_folder_name",
@@ -229,15 +231,20 @@ def write_muscle_results(
 ) -> list[Path]:
     """``muscle_forces.sto``, ``activations.sto``, ``passive_forces.sto`` (columns = muscles)."""
     names = list(result.muscle_names)
-    files = [
-        ("muscle_forces", "Static Optimization forces (N)", result.muscle_force_n),
-        ("activations", "Static Optimization activations", result.activation),
-        ("passive_forces", "Passive fiber forces along the tendon (N)", passive_force_n),
-    ]
+    values = (result.muscle_force_n, result.activation, passive_force_n)
     return [
-        write_table(folder, stem, title, time_s, values, names, metadata=metadata, format=format)
-        for stem, title, values in files
+        write_table(folder, stem, title, time_s, data, names, metadata=metadata, format=format)
+        for (stem, title), data in zip(MUSCLE_TABLES, values, strict=True)
     ]
+
+
+#: The tables of :func:`write_muscle_results`: (file stem, table name), in the order of
+#: its values (muscle forces, activations, passive forces).
+MUSCLE_TABLES = (
+    ("muscle_forces", "Static Optimization forces (N)"),
+    ("activations", "Static Optimization activations"),
+    ("passive_forces", "Passive fiber forces along the tendon (N)"),
+)
 
 
 def _frame_status_columns(
@@ -262,12 +269,21 @@ def _frame_status_columns(
     return columns
 
 
+def _upper_bound_bits(result: StaticOptimizationResult) -> np.ndarray:
+    """Per frame, the muscles at their upper bound as the bits of an integer."""
+    at_bound = np.asarray(result.at_upper_bound, dtype=bool)
+    return at_bound.astype(np.int64) @ (np.int64(1) << np.arange(at_bound.shape[1]))
+
+
 def _upper_bound_patterns(result: StaticOptimizationResult) -> tuple[list[str], np.ndarray]:
     """The distinct texts "a;b" of the muscles at their upper bound, and each frame's code."""
-    at_bound = np.asarray(result.at_upper_bound, dtype=bool)
-    bits = at_bound.astype(np.int64) @ (np.int64(1) << np.arange(at_bound.shape[1]))
+    return _patterns(_upper_bound_bits(result), result.muscle_names)
+
+
+def _patterns(bits: np.ndarray, muscle_names: Sequence[str]) -> tuple[list[str], np.ndarray]:
+    """The distinct texts of ``bits`` (:func:`_upper_bound_bits`), and each frame's code."""
     patterns, codes = np.unique(bits, return_inverse=True)
-    names = np.array(result.muscle_names)
+    names = np.array(muscle_names)
     texts = [";".join(names[(int(p) >> np.arange(names.size)) & 1 == 1]) for p in patterns]
     return texts, codes.reshape(-1)
 
@@ -295,29 +311,38 @@ def write_frame_status(
     booleans), ``metadata`` in the schema. Formatted in blocks of rows, no loop per frame.
     """
     if _check_format(format) == "parquet":
-        return _write_frame_status_parquet(Path(folder), time_s, result, metadata)
+        columns = _frame_status_columns(time_s, result)
+        texts, codes = _upper_bound_patterns(result)
+        return _write_frame_status_parquet(Path(folder), columns, texts, codes, metadata)
+    text = _frame_status_text(time_s, result, header=True)
+    return write_atomically(
+        Path(folder) / "frame_status.csv", lambda handle: handle.writelines(text)
+    )
+
+
+def _frame_status_text(
+    time_s: np.ndarray, result: StaticOptimizationResult, *, header: bool
+) -> Iterator[bytes]:
+    """The rows of ``frame_status.csv`` for the frames of ``result`` (after the label line,
+    with ``header``), in blocks of :data:`BLOCK_ROWS` rows (no loop per frame)."""
     columns = _frame_status_columns(time_s, result)
+    if header:
+        yield (",".join([*columns, "muscles_at_upper_bound"]) + "\n").encode("utf-8")
     # booleans and the muscle text as kernel columns: 0/1 and codes into the distinct texts
     texts, codes = _upper_bound_patterns(result)
     kinds = [*(KIND_BOOL if v.dtype == bool else KIND_FLOAT for v in columns.values()), KIND_CODE]
     values = [*columns.values(), codes]
-    names = [*columns, "muscles_at_upper_bound"]
     quoted = [_csv_quote(text) for text in texts]
-    n = values[0].size
-
-    def write(handle: IO[bytes]) -> None:
-        handle.write((",".join(names) + "\n").encode("utf-8"))
-        for start in range(0, n, BLOCK_ROWS):
-            rows = slice(start, start + BLOCK_ROWS)
-            handle.write(format_rows(values, rows, ",", kinds=kinds, codes=quoted))
-
-    return write_atomically(Path(folder) / "frame_status.csv", write)
+    for start in range(0, values[0].size, BLOCK_ROWS):
+        rows = slice(start, start + BLOCK_ROWS)
+        yield format_rows(values, rows, ",", kinds=kinds, codes=quoted)
 
 
 def _write_frame_status_parquet(
     folder: Path,
-    time_s: np.ndarray,
-    result: StaticOptimizationResult,
+    columns: Mapping[str, np.ndarray],
+    texts: list[str],
+    codes: np.ndarray,
     metadata: Mapping[str, str] | None,
 ) -> Path:
     """``frame_status.parquet``: the CSV's columns; the muscle text dictionary-encoded."""
@@ -325,15 +350,73 @@ def _write_frame_status_parquet(
     import pyarrow as pa
 
     fields = check_metadata(metadata)
-    texts, codes = _upper_bound_patterns(result)
-    columns: dict[str, Any] = dict(_frame_status_columns(time_s, result))
-    columns["muscles_at_upper_bound"] = pa.DictionaryArray.from_arrays(
+    table_columns: dict[str, Any] = dict(columns)
+    table_columns["muscles_at_upper_bound"] = pa.DictionaryArray.from_arrays(
         pa.array(codes.astype(np.int32)), pa.array(texts, type=pa.string())
     )
-    table = pa.table(columns, metadata={k.encode(): v.encode() for k, v in fields.items()})
+    table = pa.table(table_columns, metadata={k.encode(): v.encode() for k, v in fields.items()})
     return write_atomically(
         folder / "frame_status.parquet",
         lambda handle: parquet.write_table(
             table, handle, use_dictionary=["muscles_at_upper_bound"]
         ),
     )
+
+
+class FrameStatusStream:
+    """``frame_status.csv`` (or ``.parquet``) of a case written block by block.
+
+    The CSV's bytes are those of :func:`write_frame_status` on the whole case. The Parquet
+    file is written on :meth:`close`, from the columns the blocks filled in: its
+    dictionary of muscle texts is the whole case's (the distinct patterns, sorted), as
+    :func:`write_frame_status` writes it.
+    """
+
+    def __init__(
+        self,
+        folder: Path,
+        time_s: np.ndarray,
+        *,
+        metadata: Mapping[str, str] | None = None,
+        format: str = "sto",
+    ) -> None:
+        self.folder, self.time_s = Path(folder), np.asarray(time_s, dtype=np.float64)
+        self.format, self.metadata = _check_format(format), metadata
+        self._handle: IO[bytes] | None = None
+        self._columns: dict[str, np.ndarray] = {}
+        self._bits = np.empty(self.time_s.size, dtype=np.int64)
+        self._names: tuple[str, ...] = ()
+        if self.format == "sto":
+            self.path = self.folder / "frame_status.csv"
+            self._handle = open(self.path, "xb", buffering=1 << 20)  # noqa: SIM115
+
+    def append(self, rows: slice, result: StaticOptimizationResult) -> None:
+        """The rows of frames ``rows`` (consecutive), ``result`` their solve."""
+        time_s = self.time_s[rows]
+        if self._handle is not None:
+            header = rows.start == 0
+            self._handle.writelines(_frame_status_text(time_s, result, header=header))
+            return
+        self._names = result.muscle_names
+        self._bits[rows] = _upper_bound_bits(result)
+        for name, values in _frame_status_columns(time_s, result).items():
+            if name not in self._columns:
+                self._columns[name] = np.empty(self.time_s.size, dtype=values.dtype)
+            self._columns[name][rows] = values
+
+    def close(self) -> Path:
+        """Finish the file; returns its path."""
+        if self._handle is None:
+            texts, codes = _patterns(self._bits, self._names)
+            return _write_frame_status_parquet(
+                self.folder, self._columns, texts, codes, self.metadata
+            )
+        self._handle.flush()
+        os.fsync(self._handle.fileno())
+        self._handle.close()
+        return self.path
+
+    def abort(self) -> None:
+        """Close the file without finishing it (its folder is discarded)."""
+        if self._handle is not None and not self._handle.closed:
+            self._handle.close()

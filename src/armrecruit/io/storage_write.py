@@ -47,9 +47,12 @@ __all__ = [
     "KIND_CODE",
     "KIND_FLOAT",
     "RESERVED_HEADER_KEYS",
+    "check_rows",
+    "check_table_names",
     "copy_storage",
     "format_rows",
     "require_pyarrow",
+    "storage_header",
     "write_atomically",
     "write_storage",
     "write_storage_parquet",
@@ -125,9 +128,22 @@ def _validated(
     labels = tuple(labels)
     if data.ndim == 1:
         data = data[:, np.newaxis]
-    if time_s.ndim != 1 or data.ndim != 2 or data.shape != (time_s.size, len(labels)):
+    check_rows(time_s, data, len(labels))
+    check_table_names(name, labels)
+    return time_s, data, labels
+
+
+def check_rows(time_s: np.ndarray, data: np.ndarray, n_labels: int) -> None:
+    """Check rows to write: shapes (n,) and (n, n_labels), n > 0, finite, increasing time.
+
+    Raises
+    ------
+    InputError
+        As :func:`write_storage` says.
+    """
+    if time_s.ndim != 1 or data.ndim != 2 or data.shape != (time_s.size, n_labels):
         raise InputError(
-            f"expected time_s of shape (n,) and data of shape (n, {len(labels)}) (one column "
+            f"expected time_s of shape (n,) and data of shape (n, {n_labels}) (one column "
             f"per label); found {time_s.shape} and {data.shape}; fix: pass matching arrays"
         )
     if time_s.size == 0:
@@ -142,6 +158,17 @@ def _validated(
             "expected strictly increasing time_s to write; found equal or decreasing steps; "
             "fix: sort the rows and drop duplicates"
         )
+
+
+def check_table_names(name: str, labels: tuple[str, ...]) -> None:
+    """Check a table's name (one line, no ``=``) and column labels (words, unique, no
+    ``time``).
+
+    Raises
+    ------
+    InputError
+        As :func:`write_storage` says.
+    """
     if "\n" in name or "\r" in name or "=" in name or not name.strip():
         raise InputError(
             f"expected a one-line table name without '='; found {show(name)}; "
@@ -158,7 +185,6 @@ def _validated(
         raise InputError(
             f"expected unique column labels; found {labels}; fix: rename the duplicates"
         )
-    return time_s, data, labels
 
 
 def write_atomically(path: Path, write: Callable[[IO[bytes]], None]) -> Path:

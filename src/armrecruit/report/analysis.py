@@ -21,7 +21,7 @@ from armrecruit.report.figures import muscle_color, new_figure
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-    from armrecruit.results import AnalysisResult, CaseResult
+    from armrecruit.results import AnalysisResult, AnalysisTotals, CaseResult
 
 __all__ = [
     "ANALYSIS_FIGURE_CAPTIONS",
@@ -176,9 +176,15 @@ def draw_analysis_figures(
 
 
 # --------------------------------------------------------------------------- text and tables
-def _peak_rows(result: AnalysisResult) -> list[tuple[str, ...]]:
+def _totals(result: AnalysisResult | AnalysisTotals) -> AnalysisTotals:
+    from armrecruit.results import AnalysisTotals
+
+    return result if isinstance(result, AnalysisTotals) else AnalysisTotals.of(result)
+
+
+def _peak_rows(result: AnalysisResult | AnalysisTotals) -> list[tuple[str, ...]]:
     rows = []
-    for case in result.cases:
+    for case in _totals(result).cases:
         for name, (peak_a, mean_a, peak_f) in case.peaks().items():
             rows.append(
                 (
@@ -204,10 +210,12 @@ def _feasibility_rows(result: AnalysisResult) -> list[tuple[str, ...]]:
     return rows
 
 
-def summary_text(result: AnalysisResult) -> str:
+def summary_text(result: AnalysisResult | AnalysisTotals) -> str:
     """The compact answer for the terminal: per load and muscle, peak and mean activation
-    and peak force; then the infeasible frames of each load."""
-    rows = _peak_rows(result)
+    and peak force; then the infeasible frames of each load (of a result, or of the totals
+    of a run streamed to files)."""
+    totals = _totals(result)
+    rows = _peak_rows(totals)
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(_PEAK_HEADER)]
 
     def line(cells: Sequence[str]) -> str:
@@ -222,8 +230,7 @@ def summary_text(result: AnalysisResult) -> str:
         lines.append(line(row if row[0] != previous else ("", *row[1:])))
         previous = row[0]
     infeasible = [
-        f"{case.load_kg:g} kg: {case.infeasible_frames.size} of {case.feasible.size}"
-        for case in result.cases
+        f"{case.load_kg:g} kg: {case.infeasible.count} of {case.n_frames}" for case in totals.cases
     ]
     lines.append("infeasible frames: " + "; ".join(infeasible))
     return "\n".join(lines)
