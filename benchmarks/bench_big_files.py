@@ -1,6 +1,6 @@
 """Big files: output that keeps up with the solver (issue 14, "Big files").
 
-Run: ``python benchmarks/bench_big_files.py [n_frames]`` (default 1,000,000).
+Run: ``python benchmarks/bench_big_files.py [n_frames] [--no-check]`` (default 1,000,000).
 
 Prints
 
@@ -8,20 +8,23 @@ Prints
    n x 7 table: values per second on one core (goal >= 1e6/s) and the extra memory it
    allocates (tracemalloc peak; the table itself excluded); the same for Parquet;
 2. end to end, file to files, in a fresh process each (so the peak RSS is the run's own):
-   read an n-frame motion file, ``armrecruit.pipeline.analyze`` with 2 loads, write every
-   result file into an output folder (:func:`armrecruit.io.results.atomic_output_dir`),
-   once as text (``armrecruit.export.write_analysis_files``, what ``analyze --no-report``
-   writes) and once as Parquet (the same writers with ``format="parquet"``). For each:
-   the time of every stage, the total (goal <= 10 s) and the peak RSS after each stage
-   (goal <= 600 MB). Wall time and CPU time are both
-   printed: on a shared machine the CPU time is the per-core figure. Inside ``analyze``,
-   each stage (kinematics, inverse dynamics per load, muscle geometry + force capacity,
-   the static-optimization solver calls) is timed with its own peak RSS (Linux
-   ``/proc/self/clear_refs``) and the RSS it leaves behind.
+   exactly ``armrecruit analyze MOTION --load-kg 2 5 --no-report [--format parquet] --out
+   DIR`` (:func:`armrecruit.cli.main`) on an n-frame motion file, once as text and once as
+   Parquet. Above 2**18 frames that run streams its files block by block
+   (:func:`armrecruit.export.analyze_to_files`). For each: the import and the run's time,
+   the total (goal <= 10 s) and the peak RSS (goal <= 600 MB). Wall time and CPU time are
+   both printed: on a shared machine the CPU time is the per-core figure. Inside the run,
+   each stage (reading the motion, kinematics, inverse dynamics per load, muscle geometry +
+   force capacity, the static-optimization solver calls, writing the files) is timed over
+   its calls with its own peak RSS (Linux ``/proc/self/clear_refs``) and the RSS it leaves
+   behind;
+3. (unless ``--no-check``) on min(n, 300,000) frames, the streamed files against the
+   in-memory path's (:func:`armrecruit.export.write_analysis`): every text file byte for
+   byte, every Parquet table read back to the same schema, metadata and values.
 
 Every answer is checked before it is reported: the written ``.sto`` reads back to the same
 doubles (a 20,000-row file, bit for bit) and the big file has the stated number of rows;
-the end-to-end outputs read back (``read_sto``) to the solved forces.
+the end-to-end muscle forces read back (``read_sto``) with every frame, finite.
 """
 
 from __future__ import annotations
@@ -105,7 +108,7 @@ def bench_writers(n_frames: int, folder: Path) -> None:
 
 # ------------------------------------------------------------------ end to end, one process
 _END_TO_END = r"""
-import json, resource, sys, time
+import contextlib, io, json, resource, sys, time
 from pathlib import Path
 import numpy as np
 motion_path, out, fmt = Path(sys.argv[1]), Path(sys.argv[2]), sys.argv[3]
@@ -146,45 +149,36 @@ def timed(owner, name, stage):  # stage time, CPU, peak RSS and retained RSS, ov
 tick, tock = time.perf_counter(), time.process_time()
 import armrecruit.pipeline as pipeline
 import armrecruit.solve as solve
-from armrecruit import export
-from armrecruit.io import results
+from armrecruit import cli, export
 from armrecruit.muscles.muscle_set import MuscleSet
+timed(pipeline, "load_motion", "read motion")
 timed(pipeline, "prepare_kinematics", "kinematics")
 timed(pipeline, "_inverse_dynamics", "inverse dynamics")
 timed(MuscleSet, "evaluate", "muscles")
 timed(solve, "solve_static_optimization", "solver")
+for method in ("__init__", "append", "close"):  # the streamed files (kinematics, moments first)
+    timed(export.AnalysisFileStream, method, "write")
+timed(export, "write_analysis", "write")  # the in-memory path, if the run takes it
+totals = []
+analyze_to_files = export.analyze_to_files
+def keep(*args, **kwargs):
+    totals.append(analyze_to_files(*args, **kwargs))
+    return totals[-1]
+export.analyze_to_files = keep
 stages["import"], cpu["import"] = time.perf_counter() - tick, time.process_time() - tock
 rss["import"] = so_far()
 tick, tock = time.perf_counter(), time.process_time()
-trajectory = pipeline.load_motion(motion_path)
-stages["read motion"] = time.perf_counter() - tick
-cpu["read motion"] = time.process_time() - tock
-rss["read motion"] = so_far()
-tick, tock = time.perf_counter(), time.process_time()
-analysis = pipeline.analyze(trajectory, loads_kg=loads)
-stages["analyze"], cpu["analyze"] = time.perf_counter() - tick, time.process_time() - tock
-rss["analyze"] = so_far()
-tick, tock = time.perf_counter(), time.process_time()
-with results.atomic_output_dir(out, inputs=[motion_path]) as staging:
-    if fmt == "sto":  # what `armrecruit analyze --no-report` writes
-        export.write_analysis_files(analysis, staging)
-    else:  # the same per-case files, in Parquet
-        for case in analysis.cases:
-            folder = staging / results.load_folder_name(case.load_kg)
-            folder.mkdir()
-            options = {"format": fmt, "metadata": {"load_kg": f"{case.load_kg:g}"}}
-            results.write_kinematics(folder, analysis.kinematics, **options)
-            results.write_moments(folder, case.moments, **options)
-            results.write_muscle_results(folder, case.time_s, case.optimization,
-                                         case.capacity.passive_force_n, **options)
-            results.write_frame_status(folder, case.time_s, case.optimization, **options)
-stages["write"], cpu["write"] = time.perf_counter() - tick, time.process_time() - tock
-rss["write"] = so_far()
-forces = analysis.cases[-1].optimization.muscle_force_n
-feasible = int(sum(c.optimization.feasible.sum() for c in analysis.cases))
+argv = ["analyze", str(motion_path), "--load-kg", *map(str, loads), "--no-report",
+        "--format", fmt, "--out", str(out)]
+with contextlib.redirect_stdout(io.StringIO()) as printed:
+    code = cli.main(argv)  # exactly `armrecruit analyze ... --no-report`
+stages["armrecruit analyze"] = time.perf_counter() - tick
+cpu["armrecruit analyze"] = time.process_time() - tock
+rss["armrecruit analyze"] = so_far()
+feasible = sum(c.n_frames - c.infeasible.count for c in totals[0].cases)
 print(json.dumps({"stages": stages, "cpu": cpu, "rss": rss, "inner": inner,
                   "inner_cpu": inner_cpu, "inner_peak": inner_peak, "inner_delta": inner_delta,
-                  "last_force": forces[-1].tolist(), "feasible": feasible}))
+                  "code": code, "feasible": feasible}))
 """
 
 
@@ -203,7 +197,8 @@ def end_to_end(n_frames: int, folder: Path, fmt: str) -> None:
         raise SystemExit(f"end-to-end run ({fmt}) failed:\n{run.stderr}")
     report = json.loads(run.stdout.strip().splitlines()[-1])
     back = read_sto(out / f"load_{LOADS_KG[-1]:g}kg" / f"muscle_forces.{fmt}")
-    assert len(back) == n_frames and np.array_equal(back.to_numpy()[-1], report["last_force"])
+    assert len(back) == n_frames and np.isfinite(back.to_numpy()).all()
+    assert np.array_equal(back.index.to_numpy(), np.arange(n_frames) / RATE_HZ)
     size_mb = sum(p.stat().st_size for p in out.rglob("*") if p.is_file()) / 1e6
     stages, cpu = report["stages"], report["cpu"]
     rss = report["rss"]
@@ -211,8 +206,8 @@ def end_to_end(n_frames: int, folder: Path, fmt: str) -> None:
     print(
         f"end to end {fmt:7s}: {n_frames} frames x {len(LOADS_KG)} loads in "
         f"{sum(stages.values()):.1f} s wall, {sum(cpu.values()):.1f} s CPU; peak RSS "
-        f"{rss['write']:.0f} MB (wall/CPU time, peak RSS so far: {parts}); "
-        f"{size_mb:.0f} MB written; {report['feasible']} feasible frames"
+        f"{max(rss.values()):.0f} MB (wall/CPU time, peak RSS so far: {parts}); "
+        f"{size_mb:.0f} MB written; {report['feasible']} feasible frames; exit {report['code']}"
     )
     inner = report["inner"]
     inside = ", ".join(
@@ -220,10 +215,46 @@ def end_to_end(n_frames: int, folder: Path, fmt: str) -> None:
         f" ({report['inner_delta'][k]:+.0f} MB kept)"
         for k in inner
     )
-    print(f"    inside analyze (wall/CPU, peak RSS during the stage, RSS kept): {inside}")
+    print(f"    inside (wall/CPU, peak RSS during the stage, RSS kept): {inside}")
 
 
-def main(n_frames: int) -> None:
+def check_identical(n_frames: int, folder: Path) -> None:
+    """The streamed files against the in-memory path's, on an n-frame motion: every text
+    file byte for byte, every Parquet table read back to the same schema and values."""
+    import pyarrow.parquet as pq
+
+    from armrecruit import export, pipeline
+    from armrecruit.io.storage_write import write_storage
+
+    time_s, q = motion(n_frames)
+    path = folder / "motion_check.sto"
+    names = ["r_shoulder_elev", "r_elbow_flex"]
+    write_storage(path, "Coordinates", time_s, q, names, in_degrees=False)
+    for fmt in ("sto", "parquet"):
+        memory, stream = folder / f"memory_{fmt}", folder / f"stream_{fmt}"
+        result = pipeline.analyze(path, loads_kg=LOADS_KG)
+        export.write_analysis(result, memory, inputs=[path], report=False, format=fmt)
+        del result
+        export.analyze_to_files(
+            path, stream, inputs=[path], format=fmt, loads_kg=LOADS_KG, stream_above_frames=0
+        )
+        files = sorted(p.relative_to(memory) for p in memory.rglob("*") if p.is_file())
+        assert files == sorted(p.relative_to(stream) for p in stream.rglob("*") if p.is_file())
+        for name in files:
+            if name.suffix == ".parquet":
+                ours, theirs = pq.read_table(stream / name), pq.read_table(memory / name)
+                assert ours.schema.equals(theirs.schema, check_metadata=True), name
+                assert ours.equals(theirs), name
+            else:
+                assert (stream / name).read_bytes() == (memory / name).read_bytes(), name
+        print(
+            f"identical {fmt:7s}: {n_frames} frames x {len(LOADS_KG)} loads streamed in blocks "
+            f"of 2**16 frames: {len(files)} files the same as the in-memory path's "
+            f"({'bytes' if fmt == 'sto' else 'text bytes; Parquet schema, metadata and values'})"
+        )
+
+
+def main(n_frames: int, check: bool = True) -> None:
     from armrecruit.io.storage_write import write_storage
 
     with tempfile.TemporaryDirectory(prefix="bench_big_files_") as name:
@@ -240,9 +271,12 @@ def main(n_frames: int) -> None:
         )
         for fmt in ("sto", "parquet"):
             end_to_end(n_frames, folder, fmt)
+        if check:
+            check_identical(min(n_frames, 300_000), folder)
     own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"(this process, writers alone: peak RSS {own:.0f} MB)")
 
 
 if __name__ == "__main__":
-    main(int(float(sys.argv[1])) if len(sys.argv) > 1 else 1_000_000)
+    numbers = [arg for arg in sys.argv[1:] if not arg.startswith("--")]
+    main(int(float(numbers[0])) if numbers else 1_000_000, "--no-check" not in sys.argv)

@@ -367,9 +367,11 @@ class FrameStatusStream:
     """``frame_status.csv`` (or ``.parquet``) of a case written block by block.
 
     The CSV's bytes are those of :func:`write_frame_status` on the whole case. The Parquet
-    file is written on :meth:`close`, from the columns the blocks filled in: its
-    dictionary of muscle texts is the whole case's (the distinct patterns, sorted), as
-    :func:`write_frame_status` writes it.
+    file's dictionary of muscle texts must be the whole case's (the distinct patterns,
+    sorted, as :func:`write_frame_status` writes it), known only after the last block: the
+    blocks' other columns go to a temporary Parquet file beside it (one row group per
+    block), each frame's pattern is kept (8 bytes), and :meth:`close` writes the file row
+    group by row group with the dictionary column added.
     """
 
     def __init__(
@@ -382,41 +384,72 @@ class FrameStatusStream:
     ) -> None:
         self.folder, self.time_s = Path(folder), np.asarray(time_s, dtype=np.float64)
         self.format, self.metadata = _check_format(format), metadata
-        self._handle: IO[bytes] | None = None
-        self._columns: dict[str, np.ndarray] = {}
-        self._bits = np.empty(self.time_s.size, dtype=np.int64)
+        self._bits = np.empty(self.time_s.size if format == "parquet" else 0, dtype=np.int64)
         self._names: tuple[str, ...] = ()
-        if self.format == "sto":
-            self.path = self.folder / "frame_status.csv"
-            self._handle = open(self.path, "xb", buffering=1 << 20)  # noqa: SIM115
+        self._columns: Any = None  # the temporary Parquet writer of the other columns
+        self.path = self.folder / f"frame_status.{'csv' if format == 'sto' else 'parquet'}"
+        self._scratch = self.folder / ".frame_status.columns.parquet"
+        self._handle: IO[bytes] = open(  # noqa: SIM115
+            self.path if format == "sto" else self._scratch, "xb", buffering=1 << 20
+        )
 
     def append(self, rows: slice, result: StaticOptimizationResult) -> None:
         """The rows of frames ``rows`` (consecutive), ``result`` their solve."""
         time_s = self.time_s[rows]
-        if self._handle is not None:
+        if self.format == "sto":
             header = rows.start == 0
             self._handle.writelines(_frame_status_text(time_s, result, header=header))
             return
+        import pyarrow as pa
+
         self._names = result.muscle_names
         self._bits[rows] = _upper_bound_bits(result)
-        for name, values in _frame_status_columns(time_s, result).items():
-            if name not in self._columns:
-                self._columns[name] = np.empty(self.time_s.size, dtype=values.dtype)
-            self._columns[name][rows] = values
+        table = pa.table(_frame_status_columns(time_s, result))
+        if self._columns is None:
+            self._columns = require_pyarrow().ParquetWriter(self._handle, table.schema)
+        self._columns.write_table(table)
 
     def close(self) -> Path:
         """Finish the file; returns its path."""
-        if self._handle is None:
-            texts, codes = _patterns(self._bits, self._names)
-            return _write_frame_status_parquet(
-                self.folder, self._columns, texts, codes, self.metadata
-            )
+        if self._columns is not None:
+            self._columns.close()
+            self._handle.close()
+            self._write_parquet()
+            return self.path
         self._handle.flush()
         os.fsync(self._handle.fileno())
         self._handle.close()
         return self.path
 
+    def _write_parquet(self) -> None:
+        parquet = require_pyarrow()
+        import pyarrow as pa
+
+        texts, codes = _patterns(self._bits, self._names)
+        dictionary = pa.array(texts, type=pa.string())
+        scratch = parquet.ParquetFile(self._scratch)
+        fields = check_metadata(self.metadata)
+        schema = scratch.schema_arrow.append(
+            pa.field("muscles_at_upper_bound", pa.dictionary(pa.int32(), pa.string()))
+        ).with_metadata({k.encode(): v.encode() for k, v in fields.items()})
+        start = 0
+        with open(self.path, "xb", buffering=1 << 20) as handle:
+            writer = parquet.ParquetWriter(
+                handle, schema, use_dictionary=["muscles_at_upper_bound"]
+            )
+            for group in range(scratch.num_row_groups):
+                table = scratch.read_row_group(group)
+                block = codes[start : start + table.num_rows].astype(np.int32)
+                start += table.num_rows
+                column = pa.DictionaryArray.from_arrays(pa.array(block), dictionary)
+                table = table.append_column(schema.field("muscles_at_upper_bound"), column)
+                writer.write_table(table.replace_schema_metadata(schema.metadata))
+            writer.close()
+            handle.flush()
+            os.fsync(handle.fileno())
+        self._scratch.unlink()
+
     def abort(self) -> None:
         """Close the file without finishing it (its folder is discarded)."""
-        if self._handle is not None and not self._handle.closed:
+        if not self._handle.closed:
             self._handle.close()
