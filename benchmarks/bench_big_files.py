@@ -249,7 +249,7 @@ def check_identical(n_frames: int, folder: Path) -> None:
                 assert (stream / name).read_bytes() == (memory / name).read_bytes(), name
         print(
             f"identical {fmt:7s}: {n_frames} frames x {len(LOADS_KG)} loads streamed in blocks "
-            f"of 2**16 frames: {len(files)} files the same as the in-memory path's "
+            f"of 2**15 frames: {len(files)} files the same as the in-memory path's "
             f"({'bytes' if fmt == 'sto' else 'text bytes; Parquet schema, metadata and values'})"
         )
 

@@ -20,6 +20,7 @@ all, and returns what it wrote.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import replace
@@ -27,13 +28,19 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from armrecruit.analysis.averages import add_rows
 from armrecruit.io.results import (
+    KINEMATICS_TABLE,
+    MOMENTS_TABLE,
     MUSCLE_TABLES,
     FrameStatusStream,
     atomic_output_dir,
     check_output_destination,
+    kinematics_labels,
     load_folder_name,
+    moment_labels,
     provenance_metadata,
     write_csv,
     write_frame_status,
@@ -55,6 +62,7 @@ from armrecruit.results import (
 from armrecruit.study_result import REPRODUCE_SUMMARY_COLUMNS, SOLVER_COLUMNS, ReproductionResult
 
 __all__ = [
+    "STREAM_BLOCK_FRAMES",
     "AnalysisFileStream",
     "analyze_to_files",
     "check_output_destination",
@@ -70,6 +78,11 @@ __all__ = [
 ]
 
 Inputs = Iterable[str | Path | None]
+
+#: Frames per block of a streamed run (:func:`analyze_to_files`; 2**15: the block's muscle
+#: arrays, solve and Arrow buffers stay near 100 MB beside the whole motion's kinematics and
+#: moments, and the solve of a block of every load case still spans both cores).
+STREAM_BLOCK_FRAMES = 1 << 15
 
 if TYPE_CHECKING:  # pragma: no cover
     from armrecruit.dynamics.inverse import JointMoments
@@ -185,6 +198,7 @@ class AnalysisFileStream:
         self.folder, self.model_name, self.source = Path(folder), model_name, source
         self.time_s, self.settings = kinematics.time_s, settings
         self._moments = tuple(moments)
+        self._kinematics = kinematics
         self._streams: list[tuple[list[TableStream], FrameStatusStream]] = []
         self._totals: list[dict[str, Any]] = []
         self._text = format == "sto"
@@ -193,11 +207,6 @@ class AnalysisFileStream:
             case_folder = self.folder / load_folder_name(case.load_kg)
             case_folder.mkdir()
             meta = _provenance(model_name, case.load_kg, settings, source)
-            path = write_kinematics(
-                case_folder, kinematics, metadata=meta, format=format, rows_of=kinematics_file
-            )
-            kinematics_file = kinematics_file or path
-            write_moments(case_folder, case, metadata=meta, format=format)
             tables = [
                 TableStream(
                     case_folder / f"{stem}.{format}",
@@ -209,6 +218,27 @@ class AnalysisFileStream:
                 )
                 for stem, title in MUSCLE_TABLES
             ]
+            if self._text:  # whole, formatted once (the later cases copy the rows)
+                path = write_kinematics(
+                    case_folder, kinematics, metadata=meta, rows_of=kinematics_file
+                )
+                kinematics_file = kinematics_file or path
+                write_moments(case_folder, case, metadata=meta)
+            else:  # in row groups too: no full-length Arrow copy of the tables
+                names = (kinematics_labels(kinematics.names), moment_labels(case.names))
+                tables += [
+                    TableStream(
+                        case_folder / f"{stem}.parquet",
+                        title,
+                        self.time_s,
+                        labels,
+                        metadata=meta,
+                        format=format,
+                    )
+                    for (stem, title), labels in zip(
+                        (KINEMATICS_TABLE, MOMENTS_TABLE), names, strict=True
+                    )
+                ]
             status = FrameStatusStream(case_folder, self.time_s, metadata=meta, format=format)
             self._streams.append((tables, status))
             self._totals.append({"infeasible": FrameSpan(), "unconverged": FrameSpan()})
@@ -217,7 +247,11 @@ class AnalysisFileStream:
         """Write frames ``rows`` (the next block) of every case: ``cases`` their solves."""
         for (tables, status), totals, case in zip(self._streams, self._totals, cases, strict=True):
             result = case.optimization
-            values = (result.muscle_force_n, result.activation, case.capacity.passive_force_n)
+            values = [result.muscle_force_n, result.activation, case.capacity.passive_force_n]
+            if not self._text:
+                kin = self._kinematics
+                motion = (kin.q_rad[rows], kin.qd_rad_s[rows], kin.qdd_rad_s2[rows])
+                values += [np.hstack(motion), case.moments.moment_n_m]
             for table, data in zip(tables, values, strict=True):
                 table.append(rows, data)
             status.append(rows, result)
@@ -257,11 +291,31 @@ class AnalysisFileStream:
             status.abort()
 
 
+def _append_all(stream: AnalysisFileStream, blocks: Iterable[tuple[slice, Any]]) -> None:
+    """``stream.append`` every block; a block's rows are formatted and written in a second
+    thread while the next block is solved (the format kernel releases the GIL), one block
+    in flight at most. An error in either is raised here, after the writer has stopped."""
+    from concurrent.futures import Future, ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="armrecruit-writer") as writer:
+        pending: Future | None = None
+        try:
+            for rows, cases in blocks:
+                if pending is not None:
+                    pending.result()
+                pending = writer.submit(stream.append, rows, cases)
+            if pending is not None:
+                pending.result()
+        except BaseException:
+            if pending is not None and not pending.cancel():
+                with contextlib.suppress(BaseException):
+                    pending.result()
+            raise
+
+
 def _add_block(totals: dict[str, Any], case: CaseResult) -> None:
     """Add a block of a case's frames to its running ``totals``: sums
     row after row (:func:`~armrecruit.analysis.averages.add_rows`), maxima, flagged frames."""
-    import numpy as np
-
     result = case.optimization
     time_s = case.time_s
     block = {"force": result.muscle_force_n, "activation": result.activation}
@@ -295,7 +349,7 @@ def analyze_to_files(
     A motion of more than ``stream_above_frames`` frames (default
     :data:`armrecruit.solve.STACKED_MAX_FRAMES`, 2**18) is streamed: kinematics and joint
     moments are computed on the whole motion (the zero-lag filters need it), then for each
-    block of ``block_frames`` frames (default :data:`armrecruit.solve.BLOCK_FRAMES`) the
+    block of ``block_frames`` frames (default :data:`STREAM_BLOCK_FRAMES`) the
     muscle geometry and capacity are evaluated and every load case solved
     (:func:`armrecruit.pipeline.solve_blocks`), its rows appended to the files open in the
     staging folder (:class:`AnalysisFileStream`) and its totals added; the per-frame
@@ -328,7 +382,7 @@ def analyze_to_files(
     """
     from armrecruit.analysis.averages import uniform_sampling
     from armrecruit.pipeline import prepare_analysis, solve_prepared
-    from armrecruit.solve import BLOCK_FRAMES, STACKED_MAX_FRAMES
+    from armrecruit.solve import STACKED_MAX_FRAMES
 
     inputs = list(inputs)
     prepared = prepare_analysis(motion, **options)
@@ -339,7 +393,9 @@ def analyze_to_files(
         and len(prepared.arm.require_muscles().names) >= 2
         and uniform_sampling(time_s)
     ):
-        totals = _stream_analysis(prepared, out, inputs, format, block_frames or BLOCK_FRAMES)
+        totals = _stream_analysis(
+            prepared, out, inputs, format, block_frames or STREAM_BLOCK_FRAMES
+        )
         if totals is not None:
             return totals
     result = solve_prepared(prepared)
@@ -367,8 +423,7 @@ def _stream_analysis(
                 format=format,
             )
             try:
-                for rows, cases in solve_blocks(prepared, block_frames):
-                    stream.append(rows, cases)
+                _append_all(stream, solve_blocks(prepared, block_frames))
                 return stream.close()
             except BaseException:
                 stream.abort()

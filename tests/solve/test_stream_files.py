@@ -164,7 +164,7 @@ def test_the_cli_streams_with_the_same_lines_and_exit_code(
     assert blocks_seen == [N_FRAMES]  # below the threshold: the in-memory path
     blocks_seen.clear()
     monkeypatch.setattr(solve, "STACKED_MAX_FRAMES", 1000)
-    monkeypatch.setattr(solve, "BLOCK_FRAMES", BLOCK)
+    monkeypatch.setattr(export, "STREAM_BLOCK_FRAMES", BLOCK)
     stream = _cli([*args, "--out", str(tmp_path / "stream")], capsys)
     assert blocks_seen == [BLOCK] * 4 + [N_FRAMES - 4 * BLOCK]
     assert memory[0] == stream[0] == 1
@@ -182,7 +182,7 @@ def test_a_range_warning_is_the_whole_motions(tmp_path, capsys, monkeypatch, blo
     assert "warning: expected elbow angles within 0..130 deg" in memory[2]
     blocks_seen.clear()
     monkeypatch.setattr(solve, "STACKED_MAX_FRAMES", 1000)
-    monkeypatch.setattr(solve, "BLOCK_FRAMES", BLOCK)
+    monkeypatch.setattr(export, "STREAM_BLOCK_FRAMES", BLOCK)
     stream = _cli([*args, "--out", str(tmp_path / "stream")], capsys)
     assert blocks_seen[0] == BLOCK and blocks_seen[-1] == N_FRAMES  # tried, then whole
     assert stream[0] == memory[0] and stream[2] == memory[2]

@@ -50,12 +50,16 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "FORMATS",
+    "KINEMATICS_TABLE",
+    "MOMENTS_TABLE",
     "MUSCLE_TABLES",
     "OUTPUT_MARKER",
     "FrameStatusStream",
     "atomic_output_dir",
     "check_output_destination",
+    "kinematics_labels",
     "load_folder_name",
+    "moment_labels",
     "provenance_metadata",
     "write_csv",
     "write_frame_status",
@@ -177,27 +181,37 @@ def write_kinematics(
     load case's); its rows are copied under this file's header instead of being formatted
     again (the same bytes, :func:`armrecruit.io.storage_write.copy_storage`). Text only.
     """
-    labels = [
-        *kinematics.names,
-        *(f"{name}_speed" for name in kinematics.names),
-        *(f"{name}_accel" for name in kinematics.names),
-    ]
+    labels = kinematics_labels(kinematics.names)
     if rows_of is not None and _check_format(format) == "sto":
-        path = Path(folder) / "kinematics.sto"
+        path = Path(folder) / f"{KINEMATICS_TABLE[0]}.sto"
         return copy_storage(
-            rows_of, path, "Kinematics", labels, in_degrees=False, metadata=metadata
+            rows_of, path, KINEMATICS_TABLE[1], labels, in_degrees=False, metadata=metadata
         )
     data = np.hstack([kinematics.q_rad, kinematics.qd_rad_s, kinematics.qdd_rad_s2])
     return write_table(
         folder,
-        "kinematics",
-        "Kinematics",
+        *KINEMATICS_TABLE,
         kinematics.time_s,
         data,
         labels,
         metadata=metadata,
         format=format,
     )
+
+
+#: (file stem, table name) of the kinematics and of the joint moments.
+KINEMATICS_TABLE = ("kinematics", "Kinematics")
+MOMENTS_TABLE = ("joint_moments", "Inverse Dynamics")
+
+
+def kinematics_labels(names: Sequence[str]) -> list[str]:
+    """The columns of ``kinematics.sto``: ``<coord>``, ``<coord>_speed``, ``<coord>_accel``."""
+    return [*names, *(f"{name}_speed" for name in names), *(f"{name}_accel" for name in names)]
+
+
+def moment_labels(names: Sequence[str]) -> list[str]:
+    """The columns of ``joint_moments.sto``: ``<coord>_moment``."""
+    return [f"{name}_moment" for name in names]
 
 
 def write_moments(
@@ -210,11 +224,10 @@ def write_moments(
     """``joint_moments.sto``: ``<coord>_moment`` in N m."""
     return write_table(
         folder,
-        "joint_moments",
-        "Inverse Dynamics",
+        *MOMENTS_TABLE,
         moments.time_s,
         moments.moment_n_m,
-        [f"{name}_moment" for name in moments.names],
+        moment_labels(moments.names),
         metadata=metadata,
         format=format,
     )
