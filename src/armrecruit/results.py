@@ -483,7 +483,7 @@ def summarize_cases(cases: Sequence[CaseResult]) -> list[dict[str, Any]]:
     ``max_activation`` are maxima over the frames; ``infeasible_frames`` counts the frames of
     the case that the muscles cannot hold (the same for every muscle of the case).
     """
-    return [row for case in cases for row in CaseTotals.of(case).summary_rows()]
+    return [row for case in cases for row in CaseTotals.of(case, spans=False).summary_rows()]
 
 
 # --------------------------------------------------------------------------- totals of a run
@@ -536,8 +536,18 @@ class CaseTotals:
     unconverged: FrameSpan
 
     @classmethod
-    def of(cls, case: CaseResult) -> CaseTotals:
+    def of(cls, case: CaseResult, *, spans: bool = True) -> CaseTotals:
+        """The totals of ``case``; without ``spans``, only the count of the infeasible frames
+        (what ``summary.csv`` needs) and no unconverged ones."""
         result, time_s = case.optimization, case.time_s
+        if spans:
+            infeasible = FrameSpan.of(time_s, case.infeasible_frames)
+            unconverged = FrameSpan.of(time_s, case.unconverged_frames)
+        else:
+            infeasible, unconverged = (
+                FrameSpan(int(np.count_nonzero(~result.feasible))),
+                FrameSpan(),
+            )
         return cls(
             load_kg=case.load_kg,
             passive=case.passive,
@@ -547,8 +557,8 @@ class CaseTotals:
             max_force_n=result.muscle_force_n.max(axis=0),
             avg_activation=time_average(result.activation, time_s),
             max_activation=result.activation.max(axis=0),
-            infeasible=FrameSpan.of(time_s, case.infeasible_frames),
-            unconverged=FrameSpan.of(time_s, case.unconverged_frames),
+            infeasible=infeasible,
+            unconverged=unconverged,
         )
 
     def peaks(self) -> dict[str, tuple[float, float, float]]:
