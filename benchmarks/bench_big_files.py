@@ -17,7 +17,9 @@ Prints
    each stage (reading the motion, kinematics, inverse dynamics per load, muscle geometry +
    force capacity, the static-optimization solver calls, writing the files) is timed over
    its calls with its own peak RSS (Linux ``/proc/self/clear_refs``) and the RSS it leaves
-   behind;
+   behind. A streamed run writes each block in a second thread while the next block is
+   solved, so there the write overlaps the muscles and the solver: their times add up to
+   more than the run's, CPU times are the process's, and peaks are shared;
 3. (unless ``--no-check``) on min(n, 300,000) frames, the streamed files against the
    in-memory path's (:func:`armrecruit.export.write_analysis`): every text file byte for
    byte, every Parquet table read back to the same schema, metadata and values.
@@ -30,6 +32,7 @@ the end-to-end muscle forces read back (``read_sto``) with every frame, finite.
 from __future__ import annotations
 
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -257,6 +260,8 @@ def check_identical(n_frames: int, folder: Path) -> None:
 def main(n_frames: int, check: bool = True) -> None:
     from armrecruit.io.storage_write import write_storage
 
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    print(f"machine: {os.cpu_count()} cores, load average {load} (1, 5, 15 min)")
     with tempfile.TemporaryDirectory(prefix="bench_big_files_") as name:
         folder = Path(name)
         bench_writers(n_frames, folder)
