@@ -78,7 +78,10 @@ def _add_analyze(sub: Any) -> None:
     add_muscle_options(analyze)
     analyze.add_argument("--out", type=Path, required=True, help="output folder")
     analyze.add_argument(
-        "--no-report", action="store_true", help="skip the figures and report.html"
+        "--no-report",
+        action="store_true",
+        help="skip the figures and report.html; then a motion of more than 2**18 frames is "
+        "streamed to the files block by block (the same files, far less memory)",
     )
     analyze.add_argument(
         "--figure-format", choices=("png", "svg", "pdf"), default="png", help="default png"
