@@ -229,3 +229,24 @@ def test_a_failure_midway_leaves_the_previous_output(motion, tmp_path, monkeypat
 def test_a_short_motion_keeps_the_in_memory_path(motion, tmp_path, blocks_seen):
     export.analyze_to_files(motion, tmp_path / "out", inputs=[motion], loads_kg=(2.0,))
     assert blocks_seen == [N_FRAMES]
+
+
+def test_an_interrupt_during_a_solve_leaves_the_previous_output(motion, tmp_path, monkeypatch):
+    """Ctrl-C while a block is solved (the writer thread busy with the one before)."""
+    out = tmp_path / "out"
+    _streamed(motion, out, loads_kg=(1.0,))
+    before = _files(out)
+    original = pipeline.solve_cases
+    calls = []
+
+    def interrupt_third(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(pipeline, "solve_cases", interrupt_third)
+    with pytest.raises(KeyboardInterrupt):
+        _streamed(motion, out, loads_kg=(2.0, 3.0))
+    assert _files(out) == before
+    assert sorted(os.listdir(tmp_path)) == ["out"]
