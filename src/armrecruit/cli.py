@@ -78,7 +78,10 @@ def _add_analyze(sub: Any) -> None:
     add_muscle_options(analyze)
     analyze.add_argument("--out", type=Path, required=True, help="output folder")
     analyze.add_argument(
-        "--no-report", action="store_true", help="skip the figures and report.html"
+        "--no-report",
+        action="store_true",
+        help="skip the figures and report.html; then a motion of more than 2**18 frames is "
+        "streamed to the files block by block (the same files, far less memory)",
     )
     analyze.add_argument(
         "--figure-format", choices=("png", "svg", "pdf"), default="png", help="default png"
@@ -187,27 +190,30 @@ def _run_moments(args: argparse.Namespace) -> int:
 
 
 def _run_analyze(args: argparse.Namespace) -> int:
-    from armrecruit.export import check_output_destination, write_analysis
+    from armrecruit.export import analyze_to_files, check_output_destination, write_analysis
     from armrecruit.pipeline import analyze
-
-    check_output_destination(args.out, inputs=[args.motion])
-    result = analyze(
-        args.motion,
-        model=args.model,
-        loads_kg=args.load_kg,
-        settings=settings_from_args(args),
-        **_motion_kwargs(args),
-    )
     from armrecruit.report.analysis import summary_text
 
-    write_analysis(
-        result,
-        args.out,
-        inputs=[args.motion],
-        report=not args.no_report,
-        figure_format=args.figure_format,
-        format=args.format,
-    )
+    check_output_destination(args.out, inputs=[args.motion])
+    options = {
+        "model": args.model,
+        "loads_kg": args.load_kg,
+        "settings": settings_from_args(args),
+        **_motion_kwargs(args),
+    }
+    if args.no_report:  # the files only: a long motion is streamed to them block by block
+        result: Any = analyze_to_files(
+            args.motion, args.out, inputs=[args.motion], format=args.format, **options
+        )
+    else:
+        result = analyze(args.motion, **options)
+        write_analysis(
+            result,
+            args.out,
+            inputs=[args.motion],
+            figure_format=args.figure_format,
+            format=args.format,
+        )
     print(summary_text(result))
     where = "" if args.no_report else f"; report: {Path(args.out) / 'report.html'}"
     print(f"{PROG}: wrote {len(result.cases)} load case(s) to {args.out}{where}")
