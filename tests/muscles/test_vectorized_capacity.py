@@ -1,4 +1,4 @@
-"""All muscles in one pass: exactly the per-muscle curves; the muscle set is built, not cached."""
+"""All muscles in one pass: the per-muscle curves (to 1e-12); the muscle set is built, not cached."""
 
 from __future__ import annotations
 
@@ -84,10 +84,11 @@ def test_one_pass_equals_the_per_muscle_curves(parameters, passive, ideal) -> No
         "fiber_velocity_m_s",
         "pennation_rad",
     )
+    # the compiled kernel takes cos(alpha) = (L_mt - l_ts) / l_m, where the numpy formula
+    # does cos(arcsin(h / l_m)) (that round trip loses up to ~tan^2(alpha) ulps): 1e-12
+    rtol = 1e-14 if ideal else 1e-12
     for name, expected in zip(fields, reference, strict=True):
-        np.testing.assert_allclose(
-            getattr(ours, name), expected, rtol=1e-14, atol=0.0, err_msg=name
-        )
+        np.testing.assert_allclose(getattr(ours, name), expected, rtol=rtol, atol=0.0, err_msg=name)
 
 
 def test_build_muscle_set_is_pure() -> None:

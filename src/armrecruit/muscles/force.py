@@ -30,6 +30,9 @@ Thelen DG (2003), J Biomech Eng 125:70. OpenSim 4.6 ``Thelen2003Muscle`` and
 
 from __future__ import annotations
 
+import itertools
+import os
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -38,11 +41,7 @@ import numpy as np
 
 from armrecruit._frozen import freeze_array_fields
 from armrecruit.errors import InputError
-from armrecruit.muscles.curves import (
-    active_force_length,
-    extrapolation_constants,
-    passive_force_length,
-)
+from armrecruit.muscles.curves import extrapolation_constants
 from armrecruit.muscles.geometry import GeometryState, check_muscle_names
 from armrecruit.muscles.parameters import ThelenParameters
 
@@ -59,6 +58,8 @@ __all__ = [
 MAXIMUM_PENNATION_RAD = float(np.arccos(0.1))
 #: OpenSim's lower bound on fiber length as a fraction of the optimal length.
 MINIMUM_FIBER_LENGTH_LOPT = 0.01
+# Frames per thread of the compiled capacity kernel; fewer frames run in one call.
+_PARALLEL_MIN_FRAMES = 20_000
 
 
 @dataclass(frozen=True)
@@ -264,6 +265,98 @@ def _force_velocity(velocity: np.ndarray, columns: MuscleColumns) -> np.ndarray:
     return force_velocity_ufunc(velocity, columns.af, columns.flen, *columns.fv_extrapolation)
 
 
+def _ideal_capacity(columns: MuscleColumns, state: GeometryState) -> ForceCapacity:
+    """Ideal force generators: active = F0, passive = 0, the fiber quantities as usual."""
+    height_m = columns.height_m
+    min_length_m = columns.min_length_m
+    along_tendon_m = np.maximum(state.length_m - columns.slack_length_m, 0.0)
+    unclamped_m = np.hypot(along_tendon_m, height_m)
+    at_floor = unclamped_m <= min_length_m
+    fiber_length_m = np.maximum(unclamped_m, min_length_m)
+    pennation_rad = np.arcsin(np.minimum(height_m / fiber_length_m, 1.0))
+    cos_pennation = np.cos(pennation_rad)
+    fiber_velocity_m_s = np.where(at_floor, 0.0, state.lengthening_speed_m_s * cos_pennation)
+    return ForceCapacity(
+        active_force_n=np.broadcast_to(columns.max_force_n, fiber_length_m.shape).copy(),
+        passive_force_n=np.zeros_like(fiber_length_m),
+        fiber_length_m=fiber_length_m,
+        fiber_velocity_m_s=fiber_velocity_m_s,
+        pennation_rad=pennation_rad,
+        muscle_names=columns.names,
+    )
+
+
+def _workers(n: int) -> int:
+    """Threads for ``n`` frames: one below :data:`_PARALLEL_MIN_FRAMES`, else the usable cores."""
+    if n < _PARALLEL_MIN_FRAMES:
+        return 1
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(cores, n // _PARALLEL_MIN_FRAMES))
+
+
+def _kernel_constants(columns: MuscleColumns, n: int) -> np.ndarray:
+    """The (16, 1, m) rows of the capacity kernels, (16, n, m) if a constant is per frame.
+
+    The order of :func:`armrecruit.muscles._capacity_kernel.fiber_pass`; the last two rows,
+    :math:`e^{k^{PE}} - 1` and :math:`2 + 2/A_f`, are computed here as numpy computed them.
+    """
+    rows = (
+        columns.slack_length_m, columns.height_m, columns.min_length_m,
+        columns.optimal_length_m, columns.vmax_m_s, columns.max_force_n,
+        columns.kshape_active, columns.kshape_passive, columns.fmax_muscle_strain,
+        columns.af, columns.flen, *columns.fv_extrapolation,
+        np.expm1(columns.kshape_passive), 2.0 + 2.0 / np.asarray(columns.af),
+    )  # fmt: skip
+    m = len(columns.names)
+    frames = n if any(np.ndim(row) == 2 for row in rows) else 1  # uncertainty samples
+    return np.stack([np.broadcast_to(row, (frames, m)) for row in rows])
+
+
+def _capacity_in_blocks(
+    columns: MuscleColumns,
+    state: GeometryState,
+    passive: bool,
+    outputs: tuple[np.ndarray, ...],
+) -> None:
+    """Run the compiled capacity kernel over all frames, in frame blocks on threads.
+
+    The kernel releases the GIL and frames are independent, so blocks side by side give
+    bitwise the answer of one pass. Below :data:`_PARALLEL_MIN_FRAMES` frames, one call.
+    """
+    from armrecruit.muscles._capacity_kernel import fiber_pass, force_pass  # numba: first use
+
+    length_m = np.ascontiguousarray(state.length_m, dtype=float)
+    speed_m_s = np.ascontiguousarray(state.lengthening_speed_m_s, dtype=float)
+    constants = _kernel_constants(columns, length_m.shape[0])
+    n = length_m.shape[0]
+    workers = _workers(n)
+
+    def run(rows: slice) -> None:
+        active, passive_n, fiber, velocity, pennation = (out[rows] for out in outputs)
+        block = constants[:, rows] if constants.shape[1] > 1 else constants
+        fiber_pass(length_m[rows], speed_m_s[rows], block, fiber, pennation, velocity, active,
+                   passive_n)  # fmt: skip
+        # numpy's SIMD arcsin/exp/expm1 (several times faster than libm's, one per element)
+        np.arcsin(pennation, out=pennation)
+        np.exp(active, out=active)
+        if passive:
+            np.expm1(passive_n, out=passive_n)
+        force_pass(length_m[rows], block, passive, fiber, pennation, velocity, active,
+                   passive_n)  # fmt: skip
+
+    edges = np.linspace(0, n, workers + 1).astype(int)
+    blocks = [slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(edges)]
+    threads = [threading.Thread(target=run, args=(rows,)) for rows in blocks[1:]]
+    for thread in threads:
+        thread.start()
+    run(blocks[0])
+    for thread in threads:
+        thread.join()
+
+
 def columns_capacity(
     columns: MuscleColumns,
     state: GeometryState,
@@ -301,37 +394,12 @@ def columns_capacity(
         what="parameters for muscles",
         fix="give the parameters in the geometry's muscle order",
     )
-    max_force_n = columns.max_force_n
-    height_m = columns.height_m
-    min_length_m = columns.min_length_m
-
-    along_tendon_m = np.maximum(state.length_m - columns.slack_length_m, 0.0)
-    unclamped_m = np.hypot(along_tendon_m, height_m)
-    at_floor = unclamped_m <= min_length_m
-    fiber_length_m = np.maximum(unclamped_m, min_length_m)
-    pennation_rad = np.arcsin(np.minimum(height_m / fiber_length_m, 1.0))
-    cos_pennation = np.cos(pennation_rad)
-    fiber_velocity_m_s = np.where(at_floor, 0.0, state.lengthening_speed_m_s * cos_pennation)
-
     if ideal:
-        active_force_n = np.broadcast_to(max_force_n, fiber_length_m.shape).copy()
-        passive_force_n = np.zeros_like(fiber_length_m)
-    else:
-        normalized_length = fiber_length_m / columns.optimal_length_m
-        normalized_velocity = fiber_velocity_m_s / columns.vmax_m_s
-        # all muscles at once: the curve constants are (m,) rows broadcast over the frames
-        f_l = active_force_length(normalized_length, kshape_active=columns.kshape_active)
-        f_v = _force_velocity(normalized_velocity, columns)
-        active_force_n = np.where(at_floor, 0.0, max_force_n * f_l * f_v * cos_pennation)
-        if passive:
-            f_p = passive_force_length(
-                normalized_length,
-                kshape_passive=columns.kshape_passive,
-                fmax_muscle_strain=columns.fmax_muscle_strain,
-            )
-            passive_force_n = max_force_n * f_p * cos_pennation
-        else:
-            passive_force_n = np.zeros_like(fiber_length_m)
+        return _ideal_capacity(columns, state)
+    shape = np.shape(state.length_m)
+    outputs = tuple(np.empty(shape) for _ in range(5))
+    _capacity_in_blocks(columns, state, passive, outputs)
+    active_force_n, passive_force_n, fiber_length_m, fiber_velocity_m_s, pennation_rad = outputs
     return ForceCapacity(
         active_force_n=active_force_n,
         passive_force_n=passive_force_n,
