@@ -1,4 +1,4 @@
-"""All muscles in one pass: the per-muscle curves (to 1e-12); the muscle set is built, not cached."""
+"""All muscles in one pass: the per-muscle curves (1e-12); the muscle set is built, not cached."""
 
 from __future__ import annotations
 
