@@ -7,8 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from armrecruit import _blocks
 from armrecruit.arm import resolve_arm
-from armrecruit.muscles import force
 from armrecruit.muscles.curves import extrapolation_constants
 from armrecruit.muscles.force import ForceCapacity, MuscleColumns, columns_capacity
 from armrecruit.muscles.geometry import GeometryState
@@ -133,8 +133,8 @@ def test_blocks_on_threads_equal_one_pass(monkeypatch: pytest.MonkeyPatch) -> No
     columns = resolve_arm("paper").require_muscles()._columns
     state = _state(columns, 9_001)
     one = columns_capacity(columns, state)
-    monkeypatch.setattr(force, "_PARALLEL_MIN_FRAMES", 1000)
-    monkeypatch.setattr(force.os, "sched_getaffinity", lambda pid: set(range(4)), raising=False)
+    monkeypatch.setattr(_blocks, "PARALLEL_MIN_FRAMES", 1000)
+    monkeypatch.setattr(_blocks.os, "sched_getaffinity", lambda pid: set(range(4)), raising=False)
     blocks = columns_capacity(columns, state)
     for name in FIELDS:
         assert getattr(one, name).tobytes() == getattr(blocks, name).tobytes(), name

@@ -36,6 +36,7 @@ from typing import Literal
 import numpy as np
 from scipy.interpolate import PPoly
 
+from armrecruit._blocks import run_in_frame_blocks
 from armrecruit.errors import ModelError, RangeWarning
 from armrecruit.muscles.geometry import GeometryState, check_joint_arrays, check_muscle_names
 
@@ -260,7 +261,8 @@ class Arm26SurrogateGeometry:
         v_coefficients: np.ndarray,
     ) -> GeometryState:
         """:meth:`evaluate` (``speed_from="moment_arm"``) in one compiled pass, bitwise the
-        array operations' values (:mod:`armrecruit.muscles._surrogate_kernel`)."""
+        array operations' values (:mod:`armrecruit.muscles._surrogate_kernel`); long
+        motions in frame blocks on threads (:func:`armrecruit._blocks.run_in_frame_blocks`)."""
         from armrecruit.muscles._surrogate_kernel import separable_geometry  # numba
 
         self._warn_outside(q)
@@ -270,21 +272,15 @@ class Arm26SurrogateGeometry:
         length = values[:, :m]
         arm = values[:, m:].reshape(n, 2, m)
         speed = np.empty((n, m))
-        separable_geometry(
-            np.ascontiguousarray(q),
-            np.ascontiguousarray(qd),
-            self.q_min_rad,
-            self.q_max_rad,
-            self._u.x,
-            u_coefficients,
-            self._v.x,
-            v_coefficients,
-            first,
-            second,
-            length,
-            arm,
-            speed,
-        )
+        q = np.ascontiguousarray(q)
+        qd = np.ascontiguousarray(qd)
+
+        def run(rows: slice) -> None:  # frames are independent: blocks on threads
+            separable_geometry(q[rows], qd[rows], self.q_min_rad, self.q_max_rad, self._u.x,
+                               u_coefficients, self._v.x, v_coefficients, first, second,
+                               length[rows], arm[rows], speed[rows])  # fmt: skip
+
+        run_in_frame_blocks(run, n)
         return GeometryState(
             length_m=length,
             lengthening_speed_m_s=speed,

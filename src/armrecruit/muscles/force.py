@@ -30,15 +30,13 @@ Thelen DG (2003), J Biomech Eng 125:70. OpenSim 4.6 ``Thelen2003Muscle`` and
 
 from __future__ import annotations
 
-import itertools
-import os
-import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from armrecruit._blocks import run_in_frame_blocks
 from armrecruit._frozen import freeze_array_fields
 from armrecruit.errors import InputError
 from armrecruit.muscles.curves import extrapolation_constants
@@ -58,8 +56,6 @@ __all__ = [
 MAXIMUM_PENNATION_RAD = float(np.arccos(0.1))
 #: OpenSim's lower bound on fiber length as a fraction of the optimal length.
 MINIMUM_FIBER_LENGTH_LOPT = 0.01
-# Frames per thread of the compiled capacity kernel; fewer frames run in one call.
-_PARALLEL_MIN_FRAMES = 20_000
 
 
 @dataclass(frozen=True)
@@ -286,17 +282,6 @@ def _ideal_capacity(columns: MuscleColumns, state: GeometryState) -> ForceCapaci
     )
 
 
-def _workers(n: int) -> int:
-    """Threads for ``n`` frames: one below :data:`_PARALLEL_MIN_FRAMES`, else the usable cores."""
-    if n < _PARALLEL_MIN_FRAMES:
-        return 1
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        cores = os.cpu_count() or 1
-    return max(1, min(cores, n // _PARALLEL_MIN_FRAMES))
-
-
 def _kernel_constants(columns: MuscleColumns, n: int) -> np.ndarray:
     """The (16, 1, m) rows of the capacity kernels, (16, n, m) if a constant is per frame.
 
@@ -324,15 +309,13 @@ def _capacity_in_blocks(
     """Run the compiled capacity kernel over all frames, in frame blocks on threads.
 
     The kernel releases the GIL and frames are independent, so blocks side by side give
-    bitwise the answer of one pass. Below :data:`_PARALLEL_MIN_FRAMES` frames, one call.
+    bitwise the answer of one pass (:func:`armrecruit._blocks.run_in_frame_blocks`).
     """
     from armrecruit.muscles._capacity_kernel import fiber_pass, force_pass  # numba: first use
 
     length_m = np.ascontiguousarray(state.length_m, dtype=float)
     speed_m_s = np.ascontiguousarray(state.lengthening_speed_m_s, dtype=float)
     constants = _kernel_constants(columns, length_m.shape[0])
-    n = length_m.shape[0]
-    workers = _workers(n)
 
     def run(rows: slice) -> None:
         active, passive_n, fiber, velocity, pennation = (out[rows] for out in outputs)
@@ -347,14 +330,7 @@ def _capacity_in_blocks(
         force_pass(length_m[rows], block, passive, fiber, pennation, velocity, active,
                    passive_n)  # fmt: skip
 
-    edges = np.linspace(0, n, workers + 1).astype(int)
-    blocks = [slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(edges)]
-    threads = [threading.Thread(target=run, args=(rows,)) for rows in blocks[1:]]
-    for thread in threads:
-        thread.start()
-    run(blocks[0])
-    for thread in threads:
-        thread.join()
+    run_in_frame_blocks(run, length_m.shape[0])
 
 
 def columns_capacity(

@@ -1,0 +1,52 @@
+"""Compiled kernels over frame blocks on threads: bitwise one pass; errors reach the caller."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from armrecruit import _blocks
+from armrecruit.muscles.arm26_surrogate import Arm26SurrogateGeometry
+
+
+@pytest.fixture
+def four_blocks(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(_blocks, "PARALLEL_MIN_FRAMES", 1000)
+    monkeypatch.setattr(_blocks.os, "sched_getaffinity", lambda pid: set(range(4)), raising=False)
+
+
+def test_blocks_cover_every_frame_once(four_blocks: None) -> None:
+    seen = np.zeros(4321, dtype=int)
+    calls = []
+
+    def run(rows: slice) -> None:
+        calls.append(rows)
+        seen[rows] += 1
+
+    _blocks.run_in_frame_blocks(run, seen.size)
+    assert len(calls) == 4
+    assert (seen == 1).all()
+    assert _blocks.frame_workers(999) == 1
+
+
+def test_an_error_in_a_thread_reaches_the_caller(four_blocks: None) -> None:
+    def run(rows: slice) -> None:
+        if rows.start > 0:
+            raise ValueError("block failed")
+
+    with pytest.raises(ValueError, match="block failed"):
+        _blocks.run_in_frame_blocks(run, 4000)
+
+
+def test_surrogate_geometry_in_blocks_equals_one_pass(monkeypatch: pytest.MonkeyPatch) -> None:
+    geometry = Arm26SurrogateGeometry.from_package_data()
+    rng = np.random.default_rng(0)
+    n = 9_001
+    q = np.column_stack([rng.uniform(-0.5, 1.5, n), rng.uniform(0.0, 2.2, n)])
+    qd = rng.uniform(-3.0, 3.0, (n, 2))
+    one = geometry.evaluate(q, qd)
+    monkeypatch.setattr(_blocks, "PARALLEL_MIN_FRAMES", 1000)
+    monkeypatch.setattr(_blocks.os, "sched_getaffinity", lambda pid: set(range(4)), raising=False)
+    blocks = geometry.evaluate(q, qd)
+    for name in ("length_m", "lengthening_speed_m_s", "moment_arm_m"):
+        assert getattr(one, name).tobytes() == getattr(blocks, name).tobytes(), name
