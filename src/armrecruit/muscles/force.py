@@ -32,6 +32,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -166,6 +167,17 @@ class MuscleColumns:
     # extrapolation_constants(af, flen, fv_linear_extrap_threshold), computed once per set
     fv_extrapolation: tuple[Any, ...]
 
+    @cached_property
+    def _kernel_rows(self) -> np.ndarray | None:
+        """The compiled kernels' (16, 1, m) constant rows; None if a constant is per frame."""
+        rows = _rows(self)
+        if any(np.ndim(row) == 2 for row in rows):  # the uncertainty engine's samples
+            return None
+        m = len(self.names)
+        shared = np.stack([np.broadcast_to(row, (m,)) for row in rows])[:, None, :]
+        shared.setflags(write=False)
+        return shared
+
     @classmethod
     def from_parameters(cls, parameters: Sequence[ThelenParameters]) -> MuscleColumns:
         """Stack the constants of ``parameters`` (one :class:`ThelenParameters` per muscle)."""
@@ -287,17 +299,22 @@ def _kernel_constants(columns: MuscleColumns, n: int) -> np.ndarray:
 
     The order of :func:`armrecruit.muscles._capacity_kernel.fiber_pass`; the last two rows,
     :math:`e^{k^{PE}} - 1` and :math:`2 + 2/A_f`, are computed here as numpy computed them.
+    The (16, 1, m) rows are computed once per :class:`MuscleColumns`.
     """
-    rows = (
+    shared = columns._kernel_rows
+    if shared is not None:
+        return shared
+    return np.stack([np.broadcast_to(row, (n, len(columns.names))) for row in _rows(columns)])
+
+
+def _rows(columns: MuscleColumns) -> tuple[Any, ...]:
+    return (
         columns.slack_length_m, columns.height_m, columns.min_length_m,
         columns.optimal_length_m, columns.vmax_m_s, columns.max_force_n,
         columns.kshape_active, columns.kshape_passive, columns.fmax_muscle_strain,
         columns.af, columns.flen, *columns.fv_extrapolation,
         np.expm1(columns.kshape_passive), 2.0 + 2.0 / np.asarray(columns.af),
     )  # fmt: skip
-    m = len(columns.names)
-    frames = n if any(np.ndim(row) == 2 for row in rows) else 1  # uncertainty samples
-    return np.stack([np.broadcast_to(row, (frames, m)) for row in rows])
 
 
 def _capacity_in_blocks(
