@@ -359,9 +359,14 @@ def columns_capacity(
 ) -> ForceCapacity:
     """:func:`muscle_capacity` with the muscle constants already stacked.
 
-    Every muscle is evaluated in the same array operations on (n, m) arrays, the curve
-    constants broadcast as (m,) rows (the curves of :mod:`armrecruit.muscles.curves` are
-    elementwise, so each column gets exactly the values of its own muscle's curves).
+    Every muscle is evaluated in one pass over the (n, m) frames x muscles, each column
+    with its own muscle's constants ((m,) rows, or (n, m) per-frame constants). The
+    non-ideal case runs the compiled kernels of :mod:`armrecruit.muscles._capacity_kernel`
+    (in frame blocks on threads for long motions): the equations of the module docstring
+    and of :mod:`armrecruit.muscles.curves`, with :math:`\\cos\\alpha = (L_{mt} - l_{ts})/l_m`
+    off the floor; the results agree with the numpy formulas to 1e-12 relative (the forces
+    also to 1e-12 :math:`F_0` near :math:`\\tilde v = -1`, where :math:`f_V` amplifies a
+    last-bit difference of the velocity), tested in ``tests/muscles/test_capacity_kernel.py``.
 
     Parameters
     ----------
