@@ -1,22 +1,30 @@
-"""Force capacity of rigid-tendon Thelen muscles in one compiled pass (numba, ``cache=True``).
+"""Force capacity of rigid-tendon Thelen muscles in two compiled passes (numba, ``cache=True``).
 
-:func:`capacity_frames` evaluates, for each frame and muscle, exactly the equations of
-:mod:`armrecruit.muscles.force` (the module docstring there): fiber length with OpenSim's
-floor, pennation, fiber velocity, and the active and passive tendon forces at full
-activation, from the Thelen (2003) curves of :mod:`armrecruit.muscles.curves`
-(:func:`~armrecruit.muscles.curves.active_force_length`, ``force_velocity``,
-``passive_force_length``). One loop over the (n, m) elements replaces ~30 numpy passes and
-their temporaries; the kernel releases the GIL, so :func:`armrecruit.muscles.force.columns_capacity`
-runs blocks of frames on threads (frames are independent: the blocks give bitwise the same
-answer as one pass).
+:func:`armrecruit.muscles.force.columns_capacity` evaluates, for each frame and muscle, the
+equations of :mod:`armrecruit.muscles.force` (the module docstring there): fiber length with
+OpenSim's floor, pennation, fiber velocity, and the active and passive tendon forces at full
+activation from the Thelen (2003) curves of :mod:`armrecruit.muscles.curves`
+(``active_force_length``, ``force_velocity``, ``passive_force_length``), as
 
-Numerics: plain IEEE arithmetic, no ``fastmath``. The operations are numpy's, in numpy's
-order, except :math:`\\cos\\alpha`, taken as :math:`(L_{mt} - l_{ts}) / l_m` off the floor
-(the same quantity, without the ``cos(arcsin(.))`` round trip), and the libm
-``hypot``/``asin``/``exp``/``expm1`` that may differ from numpy's SIMD versions in the last
-bits. The results agree with the numpy formulas to 1e-12 relative (the tests check it, and
-that the activations and forces of the static optimization downstream agree to 1e-9).
-NaN inputs give NaN, as in numpy.
+1. :func:`fiber_pass`: fiber length and velocity, the sine of the pennation and the
+   arguments of the curves' exponentials;
+2. numpy's ``arcsin``, ``exp`` and ``expm1`` on those arrays, in place (numpy's SIMD
+   versions are several times faster than the C library's scalar ones a compiled loop calls);
+3. :func:`force_pass`: the force-velocity curve and the tendon forces.
+
+Three compiled or SIMD passes over the (n, m) elements replace ~30 numpy passes and their
+temporaries. The kernels release the GIL, so ``columns_capacity`` runs blocks of frames on
+threads (frames are independent: the blocks give bitwise the answer of one pass).
+
+Numerics: plain IEEE arithmetic, no ``fastmath``, the operations of the numpy formulas in
+their order (fiber length and pennation are bitwise numpy's: the C library's ``hypot`` is
+numpy's), except :math:`\\cos\\alpha`, taken as :math:`(L_{mt} - l_{ts}) / l_m` off the
+floor (the same quantity, without the ``cos(arcsin(.))`` round trip, which loses up to
+~tan^2(alpha) ulps). The results agree with the numpy formulas to 1e-12 relative; near
+:math:`\\tilde v = -1` (:math:`f_V \\to 0`) the active force agrees to 1e-12 :math:`F_0`,
+as :math:`f_V` amplifies the last-bit difference of the velocity there. The tests check
+this against the numpy formulas, and that the activations and forces of the static
+optimization downstream agree to 1e-9. NaN inputs give NaN, as in numpy.
 
 This module imports numba, so :mod:`armrecruit.muscles.force` imports it on first use only.
 """
