@@ -32,17 +32,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 
+from armrecruit._blocks import run_in_frame_blocks
 from armrecruit._frozen import freeze_array_fields
 from armrecruit.errors import InputError
-from armrecruit.muscles.curves import (
-    active_force_length,
-    extrapolation_constants,
-    passive_force_length,
-)
+from armrecruit.muscles.curves import extrapolation_constants
 from armrecruit.muscles.geometry import GeometryState, check_muscle_names
 from armrecruit.muscles.parameters import ThelenParameters
 
@@ -169,6 +167,17 @@ class MuscleColumns:
     # extrapolation_constants(af, flen, fv_linear_extrap_threshold), computed once per set
     fv_extrapolation: tuple[Any, ...]
 
+    @cached_property
+    def _kernel_rows(self) -> np.ndarray | None:
+        """The compiled kernels' (16, 1, m) constant rows; None if a constant is per frame."""
+        rows = _rows(self)
+        if any(np.ndim(row) == 2 for row in rows):  # the uncertainty engine's samples
+            return None
+        m = len(self.names)
+        shared = np.stack([np.broadcast_to(row, (m,)) for row in rows])[:, None, :]
+        shared.setflags(write=False)
+        return shared
+
     @classmethod
     def from_parameters(cls, parameters: Sequence[ThelenParameters]) -> MuscleColumns:
         """Stack the constants of ``parameters`` (one :class:`ThelenParameters` per muscle)."""
@@ -264,6 +273,83 @@ def _force_velocity(velocity: np.ndarray, columns: MuscleColumns) -> np.ndarray:
     return force_velocity_ufunc(velocity, columns.af, columns.flen, *columns.fv_extrapolation)
 
 
+def _ideal_capacity(columns: MuscleColumns, state: GeometryState) -> ForceCapacity:
+    """Ideal force generators: active = F0, passive = 0, the fiber quantities as usual."""
+    height_m = columns.height_m
+    min_length_m = columns.min_length_m
+    along_tendon_m = np.maximum(state.length_m - columns.slack_length_m, 0.0)
+    unclamped_m = np.hypot(along_tendon_m, height_m)
+    at_floor = unclamped_m <= min_length_m
+    fiber_length_m = np.maximum(unclamped_m, min_length_m)
+    pennation_rad = np.arcsin(np.minimum(height_m / fiber_length_m, 1.0))
+    cos_pennation = np.cos(pennation_rad)
+    fiber_velocity_m_s = np.where(at_floor, 0.0, state.lengthening_speed_m_s * cos_pennation)
+    return ForceCapacity(
+        active_force_n=np.broadcast_to(columns.max_force_n, fiber_length_m.shape).copy(),
+        passive_force_n=np.zeros_like(fiber_length_m),
+        fiber_length_m=fiber_length_m,
+        fiber_velocity_m_s=fiber_velocity_m_s,
+        pennation_rad=pennation_rad,
+        muscle_names=columns.names,
+    )
+
+
+def _kernel_constants(columns: MuscleColumns, n: int) -> np.ndarray:
+    """The (16, 1, m) rows of the capacity kernels, (16, n, m) if a constant is per frame.
+
+    The order of :func:`armrecruit.muscles._capacity_kernel.fiber_pass`; the last two rows,
+    :math:`e^{k^{PE}} - 1` and :math:`2 + 2/A_f`, are computed here as numpy computed them.
+    The (16, 1, m) rows are computed once per :class:`MuscleColumns`.
+    """
+    shared = columns._kernel_rows
+    if shared is not None:
+        return shared
+    return np.stack([np.broadcast_to(row, (n, len(columns.names))) for row in _rows(columns)])
+
+
+def _rows(columns: MuscleColumns) -> tuple[Any, ...]:
+    return (
+        columns.slack_length_m, columns.height_m, columns.min_length_m,
+        columns.optimal_length_m, columns.vmax_m_s, columns.max_force_n,
+        columns.kshape_active, columns.kshape_passive, columns.fmax_muscle_strain,
+        columns.af, columns.flen, *columns.fv_extrapolation,
+        np.expm1(columns.kshape_passive), 2.0 + 2.0 / np.asarray(columns.af),
+    )  # fmt: skip
+
+
+def _capacity_in_blocks(
+    columns: MuscleColumns,
+    state: GeometryState,
+    passive: bool,
+    outputs: tuple[np.ndarray, ...],
+) -> None:
+    """Run the compiled capacity kernel over all frames, in frame blocks on threads.
+
+    The kernel releases the GIL and frames are independent, so blocks side by side give
+    bitwise the answer of one pass (:func:`armrecruit._blocks.run_in_frame_blocks`).
+    """
+    from armrecruit.muscles._capacity_kernel import fiber_pass, force_pass  # numba: first use
+
+    length_m = np.ascontiguousarray(state.length_m, dtype=float)
+    speed_m_s = np.ascontiguousarray(state.lengthening_speed_m_s, dtype=float)
+    constants = _kernel_constants(columns, length_m.shape[0])
+
+    def run(rows: slice) -> None:
+        active, passive_n, fiber, velocity, pennation = (out[rows] for out in outputs)
+        block = constants[:, rows] if constants.shape[1] > 1 else constants
+        fiber_pass(length_m[rows], speed_m_s[rows], block, fiber, pennation, velocity, active,
+                   passive_n)  # fmt: skip
+        # numpy's SIMD arcsin/exp/expm1 (several times faster than libm's, one per element)
+        np.arcsin(pennation, out=pennation)
+        np.exp(active, out=active)
+        if passive:
+            np.expm1(passive_n, out=passive_n)
+        force_pass(length_m[rows], block, passive, fiber, pennation, velocity, active,
+                   passive_n)  # fmt: skip
+
+    run_in_frame_blocks(run, length_m.shape[0])
+
+
 def columns_capacity(
     columns: MuscleColumns,
     state: GeometryState,
@@ -273,9 +359,14 @@ def columns_capacity(
 ) -> ForceCapacity:
     """:func:`muscle_capacity` with the muscle constants already stacked.
 
-    Every muscle is evaluated in the same array operations on (n, m) arrays, the curve
-    constants broadcast as (m,) rows (the curves of :mod:`armrecruit.muscles.curves` are
-    elementwise, so each column gets exactly the values of its own muscle's curves).
+    Every muscle is evaluated in one pass over the (n, m) frames x muscles, each column
+    with its own muscle's constants ((m,) rows, or (n, m) per-frame constants). The
+    non-ideal case runs the compiled kernels of :mod:`armrecruit.muscles._capacity_kernel`
+    (in frame blocks on threads for long motions): the equations of the module docstring
+    and of :mod:`armrecruit.muscles.curves`, with :math:`\\cos\\alpha = (L_{mt} - l_{ts})/l_m`
+    off the floor; the results agree with the numpy formulas to 1e-12 relative (the forces
+    also to 1e-12 :math:`F_0` near :math:`\\tilde v = -1`, where :math:`f_V` amplifies a
+    last-bit difference of the velocity), tested in ``tests/muscles/test_capacity_kernel.py``.
 
     Parameters
     ----------
@@ -301,37 +392,12 @@ def columns_capacity(
         what="parameters for muscles",
         fix="give the parameters in the geometry's muscle order",
     )
-    max_force_n = columns.max_force_n
-    height_m = columns.height_m
-    min_length_m = columns.min_length_m
-
-    along_tendon_m = np.maximum(state.length_m - columns.slack_length_m, 0.0)
-    unclamped_m = np.hypot(along_tendon_m, height_m)
-    at_floor = unclamped_m <= min_length_m
-    fiber_length_m = np.maximum(unclamped_m, min_length_m)
-    pennation_rad = np.arcsin(np.minimum(height_m / fiber_length_m, 1.0))
-    cos_pennation = np.cos(pennation_rad)
-    fiber_velocity_m_s = np.where(at_floor, 0.0, state.lengthening_speed_m_s * cos_pennation)
-
     if ideal:
-        active_force_n = np.broadcast_to(max_force_n, fiber_length_m.shape).copy()
-        passive_force_n = np.zeros_like(fiber_length_m)
-    else:
-        normalized_length = fiber_length_m / columns.optimal_length_m
-        normalized_velocity = fiber_velocity_m_s / columns.vmax_m_s
-        # all muscles at once: the curve constants are (m,) rows broadcast over the frames
-        f_l = active_force_length(normalized_length, kshape_active=columns.kshape_active)
-        f_v = _force_velocity(normalized_velocity, columns)
-        active_force_n = np.where(at_floor, 0.0, max_force_n * f_l * f_v * cos_pennation)
-        if passive:
-            f_p = passive_force_length(
-                normalized_length,
-                kshape_passive=columns.kshape_passive,
-                fmax_muscle_strain=columns.fmax_muscle_strain,
-            )
-            passive_force_n = max_force_n * f_p * cos_pennation
-        else:
-            passive_force_n = np.zeros_like(fiber_length_m)
+        return _ideal_capacity(columns, state)
+    shape = np.shape(state.length_m)
+    outputs = tuple(np.empty(shape) for _ in range(5))
+    _capacity_in_blocks(columns, state, passive, outputs)
+    active_force_n, passive_force_n, fiber_length_m, fiber_velocity_m_s, pennation_rad = outputs
     return ForceCapacity(
         active_force_n=active_force_n,
         passive_force_n=passive_force_n,
