@@ -63,6 +63,7 @@ from armrecruit.study_result import REPRODUCE_SUMMARY_COLUMNS, SOLVER_COLUMNS, R
 
 __all__ = [
     "STREAM_BLOCK_FRAMES",
+    "WRITER_THREADS",
     "AnalysisFileStream",
     "analyze_to_files",
     "check_output_destination",
@@ -83,6 +84,10 @@ Inputs = Iterable[str | Path | None]
 #: arrays, solve and Arrow buffers stay near 100 MB beside the whole motion's kinematics and
 #: moments, and the solve of a block of every load case still spans both cores).
 STREAM_BLOCK_FRAMES = 1 << 15
+#: Writer threads of a streamed text run, one load case each at a time (two: the format
+#: kernel of one case's block and of another's run on both cores while the next block is
+#: solved; 10^6 frames x 2 loads 11.2 -> 8.7 s wall, benchmarks/bench_big_files.py).
+WRITER_THREADS = 2
 
 if TYPE_CHECKING:  # pragma: no cover
     from armrecruit.dynamics.inverse import JointMoments
@@ -243,19 +248,41 @@ class AnalysisFileStream:
             self._streams.append((tables, status))
             self._totals.append({"infeasible": FrameSpan(), "unconverged": FrameSpan()})
 
+    @property
+    def n_cases(self) -> int:
+        return len(self._streams)
+
+    @property
+    def writer_threads(self) -> int:
+        """Threads worth appending cases at once: text formatting is CPU-bound, so up to
+        :data:`WRITER_THREADS`; Parquet's encoding is cheap and each case in flight holds
+        its Arrow buffers, so one."""
+        return max(1, min(WRITER_THREADS, self.n_cases)) if self._text else 1
+
     def append(self, rows: slice, cases: Sequence[CaseResult]) -> None:
         """Write frames ``rows`` (the next block) of every case: ``cases`` their solves."""
-        for (tables, status), totals, case in zip(self._streams, self._totals, cases, strict=True):
-            result = case.optimization
-            values = [result.muscle_force_n, result.activation, case.capacity.passive_force_n]
-            if not self._text:
-                kin = self._kinematics
-                motion = (kin.q_rad[rows], kin.qd_rad_s[rows], kin.qdd_rad_s2[rows])
-                values += [np.hstack(motion), case.moments.moment_n_m]
-            for table, data in zip(tables, values, strict=True):
-                table.append(rows, data)
-            status.append(rows, result)
-            _add_block(totals, case)
+        if len(cases) != self.n_cases:
+            raise ValueError(f"expected {self.n_cases} cases, found {len(cases)}")
+        for index, case in enumerate(cases):
+            self.append_case(index, rows, case)
+
+    def append_case(self, index: int, rows: slice, case: CaseResult) -> None:
+        """Write frames ``rows`` of case ``index`` (``case``, its solve of those frames).
+
+        A case's files and totals are its own, so different cases may be appended from
+        different threads at once; the blocks of one case must come in order.
+        """
+        (tables, status), totals = self._streams[index], self._totals[index]
+        result = case.optimization
+        values = [result.muscle_force_n, result.activation, case.capacity.passive_force_n]
+        if not self._text:
+            kin = self._kinematics
+            motion = (kin.q_rad[rows], kin.qd_rad_s[rows], kin.qdd_rad_s2[rows])
+            values += [np.hstack(motion), case.moments.moment_n_m]
+        for table, data in zip(tables, values, strict=True):
+            table.append(rows, data)
+        status.append(rows, result)
+        _add_block(totals, case)
 
     def close(self) -> AnalysisTotals:
         """Finish every file and write ``summary.csv``; returns the run's totals."""
@@ -292,24 +319,32 @@ class AnalysisFileStream:
 
 
 def _append_all(stream: AnalysisFileStream, blocks: Iterable[tuple[slice, Any]]) -> None:
-    """``stream.append`` every block; a block's rows are formatted and written in a second
-    thread while the next block is solved (the format kernel releases the GIL), one block
-    in flight at most. An error in either is raised here, after the writer has stopped."""
+    """``stream.append`` every block; a block's rows are formatted and written by writer
+    threads, one case each at a time (``stream.writer_threads``), while the next block
+    is solved (the format kernel and file writes release the GIL), one block in flight at
+    most. An error in any is raised here, after the writers have stopped."""
     from concurrent.futures import Future, ThreadPoolExecutor
 
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="armrecruit-writer") as writer:
-        pending: Future | None = None
+    workers = stream.writer_threads
+    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="armrecruit-writer") as pool:
+        pending: list[Future] = []
         try:
             for rows, cases in blocks:
-                if pending is not None:
-                    pending.result()
-                pending = writer.submit(stream.append, rows, cases)
-            if pending is not None:
-                pending.result()
+                for future in pending:
+                    future.result()
+                if len(cases) != stream.n_cases:
+                    raise ValueError(f"expected {stream.n_cases} cases, found {len(cases)}")
+                pending = [
+                    pool.submit(stream.append_case, index, rows, case)
+                    for index, case in enumerate(cases)
+                ]
+            for future in pending:
+                future.result()
         except BaseException:
-            if pending is not None and not pending.cancel():
-                with contextlib.suppress(BaseException):
-                    pending.result()
+            for future in pending:
+                if not future.cancel():
+                    with contextlib.suppress(BaseException):
+                        future.result()
             raise
 
 

@@ -210,16 +210,16 @@ def test_a_failure_midway_leaves_the_previous_output(motion, tmp_path, monkeypat
     out = tmp_path / "out"
     _streamed(motion, out, loads_kg=(1.0,))
     before = _files(out)
-    original = export.AnalysisFileStream.append
+    original = export.AnalysisFileStream.append_case
     calls = []
 
-    def fail_third(self, rows, cases):
+    def fail_third(self, index, rows, case):  # the writer threads append case by case
         calls.append(rows)
         if len(calls) == 3:
             raise error
-        return original(self, rows, cases)
+        return original(self, index, rows, case)
 
-    monkeypatch.setattr(export.AnalysisFileStream, "append", fail_third)
+    monkeypatch.setattr(export.AnalysisFileStream, "append_case", fail_third)
     with pytest.raises(error):
         _streamed(motion, out, loads_kg=(2.0, 3.0))
     assert _files(out) == before
@@ -250,3 +250,30 @@ def test_an_interrupt_during_a_solve_leaves_the_previous_output(motion, tmp_path
         _streamed(motion, out, loads_kg=(2.0, 3.0))
     assert _files(out) == before
     assert sorted(os.listdir(tmp_path)) == ["out"]
+
+
+@pytest.mark.parametrize(
+    ("fmt", "loads_kg", "threads"),
+    [("sto", (1.0, 2.0), 2), ("sto", (1.0,), 1), ("parquet", (1.0, 2.0), 1)],
+)
+def test_text_cases_are_written_on_two_threads_parquet_on_one(
+    motion, tmp_path, monkeypatch, fmt, loads_kg, threads
+):
+    """Text formatting is CPU-bound (two writer threads, one case each); Parquet keeps one
+    writer so that two cases' Arrow buffers are never held at once (the 600 MB bar)."""
+    import threading
+
+    seen: dict[int, set[str]] = {}
+    original = export.AnalysisFileStream.append_case
+
+    def spy(self, index, rows, case):
+        assert self.writer_threads == threads
+        seen.setdefault(index, set()).add(threading.current_thread().name)
+        return original(self, index, rows, case)
+
+    monkeypatch.setattr(export.AnalysisFileStream, "append_case", spy)
+    _streamed(motion, tmp_path / "out", fmt, loads_kg=loads_kg)
+    names = set().union(*seen.values())
+    assert len(seen) == len(loads_kg)
+    assert all(name.startswith("armrecruit-writer") for name in names)
+    assert len(names) <= threads
