@@ -21,15 +21,18 @@ __all__ = ["PARALLEL_MIN_FRAMES", "frame_workers", "run_in_frame_blocks"]
 PARALLEL_MIN_FRAMES = 20_000
 
 
-def frame_workers(n: int) -> int:
-    """Threads for ``n`` frames: one below :data:`PARALLEL_MIN_FRAMES`, else the usable cores."""
-    if n < PARALLEL_MIN_FRAMES:
+def frame_workers(n: int, min_frames: int | None = None) -> int:
+    """Threads for ``n`` frames: one below ``min_frames`` (default
+    :data:`PARALLEL_MIN_FRAMES`) frames per thread, else the usable cores."""
+    if min_frames is None:
+        min_frames = PARALLEL_MIN_FRAMES
+    if n < min_frames:
         return 1
     try:
         cores = len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover - not Linux
         cores = os.cpu_count() or 1
-    return max(1, min(cores, n // PARALLEL_MIN_FRAMES))
+    return max(1, min(cores, n // min_frames))
 
 
 def run_in_frame_blocks(run: Callable[[slice], None], n: int) -> None:

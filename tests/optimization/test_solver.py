@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from armrecruit import _blocks
 from armrecruit.errors import InputError
 from armrecruit.optimization import _kernels, solver
 from armrecruit.optimization.kkt import kkt_residuals
@@ -224,8 +225,8 @@ def test_threaded_blocks_give_bitwise_the_same_answer(monkeypatch):
     a_matrix, b = random_problem(12, 5000)
     one = solve_activations(a_matrix, b, exponent=3.0)
     monkeypatch.setattr(solver, "_PARALLEL_MIN_FRAMES", 1000)
-    monkeypatch.setattr(solver.os, "sched_getaffinity", lambda _: {0, 1, 2}, raising=False)
-    assert solver._workers(5000) == 3
+    monkeypatch.setattr(_blocks.os, "sched_getaffinity", lambda _: {0, 1, 2}, raising=False)
+    assert _blocks.frame_workers(5000, solver._PARALLEL_MIN_FRAMES) == 3
     threaded = solve_activations(a_matrix, b, exponent=3.0)
     for name in ("activation", "multiplier", "target", "distance", "status", "iterations"):
         np.testing.assert_array_equal(getattr(threaded, name), getattr(one, name))

@@ -65,12 +65,12 @@ Boyd, S. and Vandenberghe, L. (2004). Convex Optimization, sections 5.2 (dual) a
 from __future__ import annotations
 
 import itertools
-import os
 import threading
 from dataclasses import dataclass
 
 import numpy as np
 
+from armrecruit._blocks import PARALLEL_MIN_FRAMES, frame_workers
 from armrecruit.optimization.checks import check_arrays, check_options, reserve_gains
 from armrecruit.optimization.kkt import kkt_residuals
 from armrecruit.optimization.status import KERNEL_CHECK, KERNEL_PENDING, KERNEL_STRIP, SolveStatus
@@ -86,7 +86,7 @@ _RTOL = 1e-12
 _MAX_ITER = 100
 # Batches of at least this many frames are split over threads (one block per core, each of
 # at least this size): below it, starting threads (~0.1 ms) costs more than it saves.
-_PARALLEL_MIN_FRAMES = 20_000
+_PARALLEL_MIN_FRAMES = PARALLEL_MIN_FRAMES
 # Blocks per thread (each of at least _PARALLEL_MIN_FRAMES frames), taken from a shared queue.
 _BLOCKS_PER_WORKER = 8
 # KKT residual (relative, see KKTResiduals) a fallback frame must meet to count as solved:
@@ -263,17 +263,6 @@ def solve_checked(
     )
 
 
-def _workers(n: int) -> int:
-    """Threads for ``n`` frames: one below :data:`_PARALLEL_MIN_FRAMES`, else the usable cores."""
-    if n < _PARALLEL_MIN_FRAMES:
-        return 1
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        cores = os.cpu_count() or 1
-    return max(1, min(cores, n // _PARALLEL_MIN_FRAMES))
-
-
 def _run_kernel(out: _Batch, *, fast: bool = True) -> None:
     """Run the compiled kernels over all frames, in blocks on threads for large batches.
 
@@ -328,7 +317,7 @@ def _in_blocks(kernel, out: _Batch, options: tuple) -> None:
         kernel(a2, b2, *options, *outputs)
 
     n = len(out.b2)
-    workers = _workers(n)
+    workers = frame_workers(n, _PARALLEL_MIN_FRAMES)
     if workers == 1:  # a motion of a few hundred frames: no views, no threads
         run(None)
         return
