@@ -35,28 +35,52 @@ def frame_workers(n: int, min_frames: int | None = None) -> int:
     return max(1, min(cores, n // min_frames))
 
 
-def run_in_frame_blocks(run: Callable[[slice], None], n: int) -> None:
-    """Call ``run(rows)`` on :func:`frame_workers` contiguous blocks covering ``0..n``.
+def run_in_frame_blocks(
+    run: Callable[[slice], None],
+    n: int,
+    *,
+    min_frames: int | None = None,
+    blocks_per_worker: int = 1,
+) -> None:
+    """Call ``run(rows)`` on contiguous blocks covering ``0..n``, on
+    :func:`frame_workers` ``(n, min_frames)`` threads (the calling thread among them).
 
-    The first block runs on the calling thread, the others on one thread each; returns
-    when all are done, re-raising the first block's error (a thread's error is raised
-    after the join).
+    One thread: a single call ``run(slice(0, n))``. Otherwise the blocks (one per thread,
+    or up to ``blocks_per_worker`` per thread, each of at least ``min_frames`` frames) are
+    taken in turn from a queue, so that a thread the OS holds back (a busy machine) leaves
+    its share to the others instead of making them wait at the end. Returns when all are
+    done; the first error of any block is raised after every thread has stopped (no block
+    is started after an error).
     """
-    edges = np.linspace(0, n, frame_workers(n) + 1).astype(int)
-    blocks = [slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(edges)]
+    workers = frame_workers(n, min_frames)
+    if workers == 1:
+        run(slice(0, n))
+        return
+    smallest = PARALLEL_MIN_FRAMES if min_frames is None else min_frames
+    count = max(workers, min(blocks_per_worker * workers, n // smallest))
+    edges = np.linspace(0, n, count + 1).astype(int)
+    blocks = iter([slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(edges)])
+    lock = threading.Lock()
     errors: list[BaseException] = []
 
-    def guarded(rows: slice) -> None:
-        try:
-            run(rows)
-        except BaseException as error:
-            errors.append(error)
+    def work() -> None:
+        while True:
+            with lock:
+                rows = None if errors else next(blocks, None)
+            if rows is None:
+                return
+            try:
+                run(rows)
+            except BaseException as error:
+                with lock:
+                    errors.append(error)
+                return
 
-    threads = [threading.Thread(target=guarded, args=(rows,)) for rows in blocks[1:]]
+    threads = [threading.Thread(target=work) for _ in range(workers - 1)]
     for thread in threads:
         thread.start()
     try:
-        run(blocks[0])
+        work()
     finally:
         for thread in threads:
             thread.join()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -50,3 +52,31 @@ def test_surrogate_geometry_in_blocks_equals_one_pass(monkeypatch: pytest.Monkey
     blocks = geometry.evaluate(q, qd)
     for name in ("length_m", "lengthening_speed_m_s", "moment_arm_m"):
         assert getattr(one, name).tobytes() == getattr(blocks, name).tobytes(), name
+
+
+def test_queued_blocks_cover_every_frame_once_and_stop_at_an_error(
+    four_blocks: None,
+) -> None:
+    """More blocks than threads (the solver's queue): each frame once; after an error no
+    new block starts, and the error reaches the caller."""
+    seen = np.zeros(40_000, dtype=int)
+    calls: list[slice] = []
+
+    def run(rows: slice) -> None:
+        calls.append(rows)
+        seen[rows] += 1
+
+    _blocks.run_in_frame_blocks(run, seen.size, min_frames=1000, blocks_per_worker=8)
+    assert len(calls) == 32 and (seen == 1).all()
+
+    started: list[slice] = []
+
+    def fail_first(rows: slice) -> None:
+        started.append(rows)
+        if rows.start == 0:
+            raise ValueError("block failed")
+        time.sleep(0.02)  # the others are slow: the error lands long before the queue empties
+
+    with pytest.raises(ValueError, match="block failed"):
+        _blocks.run_in_frame_blocks(fail_first, seen.size, min_frames=1000, blocks_per_worker=8)
+    assert len(started) < 32

@@ -64,13 +64,11 @@ Boyd, S. and Vandenberghe, L. (2004). Convex Optimization, sections 5.2 (dual) a
 
 from __future__ import annotations
 
-import itertools
-import threading
 from dataclasses import dataclass
 
 import numpy as np
 
-from armrecruit._blocks import PARALLEL_MIN_FRAMES, frame_workers
+from armrecruit._blocks import PARALLEL_MIN_FRAMES, run_in_frame_blocks
 from armrecruit.optimization.checks import check_arrays, check_options, reserve_gains
 from armrecruit.optimization.kkt import kkt_residuals
 from armrecruit.optimization.status import KERNEL_CHECK, KERNEL_PENDING, KERNEL_STRIP, SolveStatus
@@ -306,42 +304,22 @@ def _in_blocks(kernel, out: _Batch, options: tuple) -> None:
 
     The kernels release the GIL (``nogil``) and frames are independent, so blocks of
     frames solved side by side give bitwise the same answer as one pass; threads cost no
-    extra compile time, unlike numba's ``parallel=True``.
+    extra compile time, unlike numba's ``parallel=True``. Large batches are cut into up
+    to :data:`_BLOCKS_PER_WORKER` blocks per thread, taken from a queue
+    (:func:`armrecruit._blocks.run_in_frame_blocks`).
     """
+    n = len(out.b2)
 
-    def run(rows: slice | None) -> None:
+    def run(rows: slice) -> None:
         arrays = [out.a2, out.b2, *(getattr(out, name) for name in _OUTPUTS)]
-        if rows is not None:
+        if rows.stop - rows.start != n:  # one call over all frames: no views
             arrays = [arr[rows] for arr in arrays]
         a2, b2, *outputs = arrays
         kernel(a2, b2, *options, *outputs)
 
-    n = len(out.b2)
-    workers = frame_workers(n, _PARALLEL_MIN_FRAMES)
-    if workers == 1:  # a motion of a few hundred frames: no views, no threads
-        run(None)
-        return
-    # more blocks than threads, taken in turn: a thread the OS holds back (a busy machine)
-    # leaves its share to the others instead of making them wait at the end
-    count = max(workers, min(_BLOCKS_PER_WORKER * workers, n // _PARALLEL_MIN_FRAMES))
-    edges = np.linspace(0, n, count + 1).astype(int)
-    blocks = iter([slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(edges)])
-    lock = threading.Lock()
-
-    def work() -> None:
-        while True:
-            with lock:
-                rows = next(blocks, None)
-            if rows is None:
-                return
-            run(rows)
-
-    threads = [threading.Thread(target=work) for _ in range(workers - 1)]
-    for thread in threads:
-        thread.start()
-    work()
-    for thread in threads:
-        thread.join()
+    run_in_frame_blocks(
+        run, n, min_frames=_PARALLEL_MIN_FRAMES, blocks_per_worker=_BLOCKS_PER_WORKER
+    )
 
 
 def _settle_doubtful(out: _Batch, frames: np.ndarray, feasibility_tol: float) -> None:
