@@ -168,8 +168,8 @@ class AnalysisFileStream:
     """The files of :func:`write_analysis_files` (no subfolder), written block by block.
 
     Opening writes each case's ``kinematics`` and ``joint_moments`` tables (known for the
-    whole motion) and opens its muscle tables and frame status; :meth:`append` writes the
-    next block of frames of every case and adds it to the case's totals; :meth:`close`
+    whole motion) and opens its muscle tables and frame status; :meth:`append_case` writes
+    the next block of frames of a case and adds it to the case's totals; :meth:`close`
     finishes every file, writes ``summary.csv`` and returns the totals. The ``.sto`` and
     CSV files have the bytes :func:`write_analysis_files` writes; a ``.parquet`` muscle
     table has one row group per block (the same columns, metadata and values).
@@ -259,13 +259,6 @@ class AnalysisFileStream:
         its Arrow buffers, so one."""
         return max(1, min(WRITER_THREADS, self.n_cases)) if self._text else 1
 
-    def append(self, rows: slice, cases: Sequence[CaseResult]) -> None:
-        """Write frames ``rows`` (the next block) of every case: ``cases`` their solves."""
-        if len(cases) != self.n_cases:
-            raise ValueError(f"expected {self.n_cases} cases, found {len(cases)}")
-        for index, case in enumerate(cases):
-            self.append_case(index, rows, case)
-
     def append_case(self, index: int, rows: slice, case: CaseResult) -> None:
         """Write frames ``rows`` of case ``index`` (``case``, its solve of those frames).
 
@@ -319,10 +312,10 @@ class AnalysisFileStream:
 
 
 def _append_all(stream: AnalysisFileStream, blocks: Iterable[tuple[slice, Any]]) -> None:
-    """``stream.append`` every block; a block's rows are formatted and written by writer
-    threads, one case each at a time (``stream.writer_threads``), while the next block
-    is solved (the format kernel and file writes release the GIL), one block in flight at
-    most. An error in any is raised here, after the writers have stopped."""
+    """``stream.append_case`` every case of every block: a block's rows are formatted and
+    written by writer threads, one case each at a time (``stream.writer_threads``), while
+    the next block is solved (the format kernel and file writes release the GIL), one block
+    in flight at most. An error in any is raised here, after the writers have stopped."""
     from concurrent.futures import Future, ThreadPoolExecutor
 
     workers = stream.writer_threads

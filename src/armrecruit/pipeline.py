@@ -45,6 +45,7 @@ from armrecruit.settings import (
 from armrecruit.solve import (
     BLOCK_FRAMES,
     armrecruit_warned,
+    frame_blocks,
     issue_once,
     solve_cases,
 )
@@ -450,9 +451,7 @@ def solve_blocks(
     import warnings
 
     caught: list[warnings.WarningMessage] = []
-    n_frames = prepared.kinematics.time_s.size
-    for start in range(0, n_frames, block_frames):
-        rows = slice(start, min(start + block_frames, n_frames))
+    for rows in frame_blocks(prepared.kinematics.time_s.size, block_frames):
         with warnings.catch_warnings(record=True) as recorded:
             warnings.simplefilter("always")
             cases = solve_cases(

@@ -61,16 +61,9 @@ def case_label(load_kg: float, passive: bool = True) -> str:
 
 def frames_text(label: str, time_s: np.ndarray, frames: np.ndarray) -> str:
     """``"5 kg: 3 frames, t = 0.983 s to 1 s"``: a case's flagged frames, in one phrase
-    (``label`` names the case, e.g. :func:`case_label`); every command says it this way."""
-    if frames.size == 0:
-        return f"{label}: no frames"
-    return _frames_text(label, frames.size, float(time_s[frames[0]]), float(time_s[frames[-1]]))
-
-
-def _frames_text(label: str, count: int, first: float, last: float) -> str:
-    """:func:`frames_text` of ``count`` > 0 frames from ``first`` to ``last`` s."""
-    span = f"t = {first:.4g} s" if count == 1 else f"t = {first:.4g} s to {last:.4g} s"
-    return f"{label}: {count} frame{'s' if count > 1 else ''}, {span}"
+    (``label`` names the case, e.g. :func:`case_label`); every command says it this way
+    (:meth:`FrameSpan.text`)."""
+    return FrameSpan.of(time_s, frames).text(label)
 
 
 def _html_table(header: Sequence[str], rows: Sequence[Sequence[Any]], caption: str) -> str:
@@ -255,15 +248,9 @@ class CaseResult:
         return bool(self.optimization.feasible.all())
 
     def peaks(self) -> dict[str, tuple[float, float, float]]:
-        """Per muscle: (peak activation, mean activation, peak force in N)."""
-        result = self.optimization
-        mean = time_average(result.activation, self.time_s)
-        peak_a = result.activation.max(axis=0, initial=0.0)
-        peak_f = result.muscle_force_n.max(axis=0, initial=0.0)
-        return {
-            name: (float(peak_a[i]), float(mean[i]), float(peak_f[i]))
-            for i, name in enumerate(result.muscle_names)
-        }
+        """Per muscle: (peak activation, mean activation, peak force in N)
+        (:meth:`CaseTotals.peaks`)."""
+        return CaseTotals.of(self, spans=False).peaks()
 
     def to_dataframe(self) -> pd.DataFrame:
         """Long table, one row per frame and muscle (see :meth:`AnalysisResult.to_dataframe`)."""
@@ -385,10 +372,7 @@ class AnalysisResult:
                 passive is None or case.passive == passive
             ):
                 return case
-        solved = ", ".join(
-            f"{case.load_kg:g} kg" + ("" if case.passive else " (no passive)")
-            for case in self.cases
-        )
+        solved = ", ".join(case_label(case.load_kg, case.passive) for case in self.cases)
         wanted = f"{load_kg:g} kg" + ("" if passive is None else f" (passive={passive})")
         raise KeyError(f"no case with load {wanted}; the cases solved: {solved or 'none'}")
 
@@ -512,7 +496,9 @@ class FrameSpan:
         """``"5 kg: 3 frames, t = 0.983 s to 1 s"`` (:func:`frames_text`)."""
         if not self.count:
             return f"{label}: no frames"
-        return _frames_text(label, self.count, self.first_s, self.last_s)
+        first, last = self.first_s, self.last_s
+        span = f"t = {first:.4g} s" if self.count == 1 else f"t = {first:.4g} s to {last:.4g} s"
+        return f"{label}: {self.count} frame{'s' if self.count > 1 else ''}, {span}"
 
 
 @dataclass(frozen=True)
@@ -562,8 +548,8 @@ class CaseTotals:
         )
 
     def peaks(self) -> dict[str, tuple[float, float, float]]:
-        """Per muscle: (peak activation, mean activation, peak force in N), as
-        :meth:`CaseResult.peaks`."""
+        """Per muscle: (peak activation, mean activation, peak force in N); peaks are at
+        least 0 (:meth:`CaseResult.peaks` too)."""
         return {
             name: (
                 max(float(self.max_activation[i]), 0.0),

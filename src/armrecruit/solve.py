@@ -47,6 +47,7 @@ __all__ = [
     "BLOCK_FRAMES",
     "STACKED_MAX_FRAMES",
     "armrecruit_warned",
+    "frame_blocks",
     "issue_once",
     "solve_cases",
     "stack_frames",
@@ -219,7 +220,7 @@ def _evaluate_in_blocks(
     n_frames = len(q)
     first: tuple[GeometryState, ForceCapacity] | None = None
     full: tuple[dict[str, np.ndarray], dict[str, np.ndarray]] = ({}, {})
-    for rows in _blocks(n_frames):
+    for rows in frame_blocks(n_frames):
         part = muscles.evaluate(q[rows], qd[rows], **options)
         if armrecruit_warned(caught):
             return None
@@ -230,10 +231,12 @@ def _evaluate_in_blocks(
     return replace(first[0], **full[0]), replace(first[1], **full[1])
 
 
-def _blocks(n_frames: int) -> Iterator[slice]:
-    """Consecutive blocks of :data:`BLOCK_FRAMES` frames (the last one shorter)."""
-    for start in range(0, n_frames, BLOCK_FRAMES):
-        yield slice(start, min(start + BLOCK_FRAMES, n_frames))
+def frame_blocks(n_frames: int, block_frames: int | None = None) -> Iterator[slice]:
+    """Consecutive blocks of ``block_frames`` (default :data:`BLOCK_FRAMES`) frames covering
+    ``0..n_frames`` (the last one shorter)."""
+    size = BLOCK_FRAMES if block_frames is None else block_frames
+    for start in range(0, n_frames, size):
+        yield slice(start, min(start + size, n_frames))
 
 
 def _copy_rows(full: dict[str, np.ndarray], part: object, rows: slice, n_frames: int) -> None:
@@ -282,7 +285,7 @@ def _solve_in_blocks(
     n_frames = len(target)
     first: StaticOptimizationResult | None = None
     full: dict[str, np.ndarray] = {}
-    for rows in _blocks(n_frames):
+    for rows in frame_blocks(n_frames):
         part = solve_static_optimization(
             *(array[rows] for array in arrays), target[rows], **options
         )

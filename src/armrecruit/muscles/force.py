@@ -266,13 +266,6 @@ def _plain(constants: tuple[Any, ...]) -> tuple[Any, ...]:
     return tuple(out)
 
 
-def _force_velocity(velocity: np.ndarray, columns: MuscleColumns) -> np.ndarray:
-    """``curves.force_velocity(velocity, ...)`` with the muscles' constants, precomputed."""
-    from armrecruit.muscles._kernels import force_velocity_ufunc  # numba: on first use
-
-    return force_velocity_ufunc(velocity, columns.af, columns.flen, *columns.fv_extrapolation)
-
-
 def _ideal_capacity(columns: MuscleColumns, state: GeometryState) -> ForceCapacity:
     """Ideal force generators: active = F0, passive = 0, the fiber quantities as usual."""
     height_m = columns.height_m
