@@ -12,7 +12,8 @@ import pytest
 
 from armrecruit.model.model import load_model
 from armrecruit.muscles import curves
-from armrecruit.muscles.force import MuscleColumns, _force_velocity
+from armrecruit.muscles._kernels import force_velocity_ufunc
+from armrecruit.muscles.force import MuscleColumns
 from armrecruit.muscles.parameters import parameters_from_table
 
 # NaN inputs raise the IEEE invalid flag in the comparisons, which numba's ufunc reports
@@ -94,7 +95,9 @@ def test_preset_columns_give_the_curve(name: str) -> None:
         flen=columns.flen,
         fv_linear_extrap_threshold=columns.fv_linear_extrap_threshold,
     )
-    assert _force_velocity(velocity, columns).tobytes() == np.ascontiguousarray(expected).tobytes()
+    # the columns' precomputed extrapolation constants (fv_extrapolation) give the curve
+    ours = force_velocity_ufunc(velocity, columns.af, columns.flen, *columns.fv_extrapolation)
+    assert ours.tobytes() == np.ascontiguousarray(expected).tobytes()
 
 
 def test_per_muscle_columns_give_the_curve() -> None:
@@ -109,4 +112,5 @@ def test_per_muscle_columns_give_the_curve() -> None:
         flen=columns.flen,
         fv_linear_extrap_threshold=columns.fv_linear_extrap_threshold,
     )
-    assert _force_velocity(velocity, columns).tobytes() == expected.tobytes()
+    ours = force_velocity_ufunc(velocity, columns.af, columns.flen, *columns.fv_extrapolation)
+    assert ours.tobytes() == expected.tobytes()

@@ -26,6 +26,7 @@ from armrecruit.io.storage_write import (
     check_rows,
     check_table_names,
     format_rows,
+    parquet_header,
     require_pyarrow,
     storage_header,
 )
@@ -91,17 +92,11 @@ class TableStream:
         parquet = require_pyarrow()
         import pyarrow as pa
 
-        header = {
-            "name": name.strip(),
-            "version": "1",
-            "nRows": str(self.time_s.size),
-            "nColumns": str(len(self.labels) + 1),
-            "inDegrees": "yes" if in_degrees else "no",
-            **fields,
-        }
         self._schema = pa.schema(
             [(label, pa.float64()) for label in ("time", *self.labels)],
-            metadata={key.encode(): value.encode() for key, value in header.items()},
+            metadata=parquet_header(
+                name, self.time_s.size, self.labels, in_degrees=in_degrees, fields=fields
+            ),
         )
         # no dictionary pages, as write_storage_parquet (floats rarely repeat)
         self._parquet = parquet.ParquetWriter(self._handle, self._schema, use_dictionary=False)

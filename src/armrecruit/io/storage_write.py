@@ -51,6 +51,7 @@ __all__ = [
     "check_table_names",
     "copy_storage",
     "format_rows",
+    "parquet_header",
     "require_pyarrow",
     "storage_header",
     "write_atomically",
@@ -288,6 +289,22 @@ def storage_header(
     return "\n".join(lines) + "\n"
 
 
+def parquet_header(
+    name: str, n_rows: int, labels: Sequence[str], *, in_degrees: bool, fields: Mapping[str, str]
+) -> dict[bytes, bytes]:
+    """The schema metadata of a Parquet table: the fields of :func:`storage_header`
+    (``name``, ``version``, ``nRows``, ``nColumns``, ``inDegrees``, then ``fields``)."""
+    header = {
+        "name": name.strip(),
+        "version": "1",
+        "nRows": str(n_rows),
+        "nColumns": str(len(labels) + 1),
+        "inDegrees": "yes" if in_degrees else "no",
+        **fields,
+    }
+    return {key.encode(): value.encode() for key, value in header.items()}
+
+
 def write_storage(
     path: str | os.PathLike[str],
     name: str,
@@ -375,13 +392,7 @@ def copy_storage(
         or a metadata entry cannot be written (as :func:`write_storage`).
     """
     labels = tuple(labels)
-    for label in labels:
-        _check_label(label, "column label")
-    if "\n" in name or "\r" in name or "=" in name or not name.strip():
-        raise InputError(
-            f"expected a one-line table name without '='; found {show(name)}; "
-            "fix: use a plain name like 'Coordinates'"
-        )
+    check_table_names(name, labels)
     fields = check_metadata(metadata)
     with open(source, "rb") as handle:
         n_rows, body_at = _storage_body(handle, labels, source)
@@ -437,17 +448,9 @@ def write_storage_parquet(
 
     time_s, data, labels = _validated(name, time_s, data, labels)
     fields = check_metadata(metadata)
-    header = {
-        "name": name.strip(),
-        "version": "1",
-        "nRows": str(time_s.size),
-        "nColumns": str(len(labels) + 1),
-        "inDegrees": "yes" if in_degrees else "no",
-        **fields,
-    }
     table = pa.table(
         {"time": time_s, **{label: data[:, j] for j, label in enumerate(labels)}},
-        metadata={key.encode(): value.encode() for key, value in header.items()},
+        metadata=parquet_header(name, time_s.size, labels, in_degrees=in_degrees, fields=fields),
     )
     # no dictionary pages: floats rarely repeat, and trying costs 3x the write (snappy stays)
     return write_atomically(

@@ -341,11 +341,11 @@ def _check_plausible_units(table: _Table, unit: AngleUnit, path: Path) -> None:
         )
     if table.time_s.size < MILLISECONDS_MIN_FRAMES:
         return
-    steps_s = np.diff(table.time_s)
-    if float(np.median(steps_s)) >= 1.0:
+    median_step_s = float(np.median(np.diff(table.time_s)))
+    if median_step_s >= 1.0:
         warnings.warn(
-            f"{path}: time steps of {float(np.median(steps_s)):.6g} s over "
-            f"{steps_s.size + 1} frames look like milliseconds; if so, name the time column "
+            f"{path}: time steps of {median_step_s:.6g} s over "
+            f"{table.time_s.size} frames look like milliseconds; if so, name the time column "
             "time_ms",
             UnitWarning,
             stacklevel=3,

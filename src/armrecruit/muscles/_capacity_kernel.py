@@ -121,6 +121,8 @@ def force_pass(length_m, constants, passive, fiber_length, pennation, velocity, 
                 v = velocity[i, j] / constants[4, k, j]
                 af = constants[9, k, j]
                 flen = constants[10, k, j]
+                # f_V as armrecruit.muscles._kernels.force_velocity_ufunc (the same formula,
+                # inline: numba's cache does not notice a change to another module's function)
                 if v <= 0.0:
                     shortening = -1.0 if v < -1.0 else v
                     f_v = af * (1.0 + shortening) / (af - shortening)
