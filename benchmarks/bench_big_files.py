@@ -159,7 +159,9 @@ timed(pipeline, "prepare_kinematics", "kinematics")
 timed(pipeline, "_inverse_dynamics", "inverse dynamics")
 timed(MuscleSet, "evaluate", "muscles")
 timed(solve, "solve_static_optimization", "solver")
-for method in ("__init__", "append", "close"):  # the streamed files (kinematics, moments first)
+# the streamed files (kinematics, moments first); append_case runs on the writer threads,
+# so its times add up over the threads, beside the solve
+for method in ("__init__", "append_case", "close"):
     timed(export.AnalysisFileStream, method, "write")
 timed(export, "write_analysis", "write")  # the in-memory path, if the run takes it
 totals = []
