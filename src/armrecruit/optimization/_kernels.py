@@ -370,17 +370,26 @@ def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
     iterates are :func:`_newton`'s (same answer, bit for bit); at most
     ``min(max_iter, _FIRST_ITER)`` steps. ``solved`` only when the gradient met the
     tolerance of :func:`solve_frames` and the answer proves ``b`` inside the zonotope
-    (:func:`_inside`), so that the exact test and the face solve are not needed. Every
-    other frame (outside or near the boundary, rank-deficient, slow) takes the general
-    path from the start. Writes ``a`` and ``nu`` (overwritten by the general path where
+    (:func:`_inside`), so that the exact test and the face solve are not needed. A frame
+    whose ``b`` lies outside along a coordinate axis (the first directions of
+    :func:`_violation`, in its arithmetic: most frames out of reach) returns at once, as
+    Newton cannot converge there (its ~10 steps and line searches cost ~2 us a frame).
+    Every other frame (outside or near the boundary, rank-deficient, slow) takes the
+    general path from the start. Writes ``a`` and ``nu`` (overwritten by the general path where
     not solved). Start point and 2x2 shift as in :func:`_newton`.
     """
     m = A.shape[2]
+    mid = 0.5 * (lo + hi)
+    half = 0.5 * (hi - lo)
     f00 = 0.0
     f01 = 0.0
     f11 = 0.0
     s0 = 0.0
     s1 = 0.0
+    r0 = b0  # b - c0 and the half-widths along the axes, in _violation's arithmetic
+    r1 = b1
+    w0 = 0.0
+    w1 = 0.0
     for i in range(m):
         a0 = A[t, 0, i]
         a1 = A[t, 1, i]
@@ -389,7 +398,13 @@ def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
         f11 += a1 * a1
         s0 += abs(a0)
         s1 += abs(a1)
+        r0 -= a0 * mid
+        r1 -= a1 * mid
+        w0 += abs(a0) * half
+        w1 += abs(a1) * half
     if s0 == 0.0 or s1 == 0.0 or hi == lo:  # a segment or a point: never proven inside
+        return False, 0
+    if max(abs(r0) - w0, abs(r1) - w1) > 0.0:  # outside along an axis: Newton cannot converge
         return False, 0
     scale = max(abs(b0), abs(b1), s0 * hi, s1 * hi)
     tol = rtol * scale
@@ -500,14 +515,16 @@ def _direction(A, t, i):
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _violation(A, t, b0, b1, lo, hi):
-    """``max_n (n . b - h(n))`` over unit test directions; <= 0 iff b is in the zonotope.
+    """A violation ``v``, > 0 iff ``b`` is outside the zonotope (only its sign is used).
 
-    The zonotope is ``c0 + sum_l g_l [-1, 1]`` with ``c0 = A (lo + hi) / 2`` and
+    ``v = max_n (n . b - h(n))`` over unit test directions, or the first positive term of
+    that maximum: the test stops at the first direction that proves ``b`` outside. The
+    zonotope is ``c0 + sum_l g_l [-1, 1]`` with ``c0 = A (lo + hi) / 2`` and
     ``g_l = A_l (hi - lo) / 2``; its support function is ``h(n) = n . c0 + sum_l |n . g_l|``.
-    The directions are the normals of every generator (the facet normals of the polygon),
-    plus the generator directions and the coordinate axes, which make the test exact for a
-    degenerate zonotope (a segment when all generators are parallel, a point when all vanish).
-    Both signs of a direction are covered by ``|n . (b - c0)|``.
+    The directions are the coordinate axes (O(m), tried first), the normals of every
+    generator (the facet normals of the polygon) and the generator directions, which make
+    the test exact for a degenerate zonotope (a segment when all generators are parallel, a
+    point when all vanish). Both signs of a direction are covered by ``|n . (b - c0)|``.
     """
     m = A.shape[2]
     mid = 0.5 * (lo + hi)
@@ -517,7 +534,7 @@ def _violation(A, t, b0, b1, lo, hi):
     for i in range(m):
         r0 -= A[t, 0, i] * mid
         r1 -= A[t, 1, i] * mid
-    # coordinate axes
+    # coordinate axes (the p = 2 fast path repeats this arithmetic, see _solve2)
     s0 = 0.0
     s1 = 0.0
     for i in range(m):
@@ -525,6 +542,8 @@ def _violation(A, t, b0, b1, lo, hi):
         s1 += abs(A[t, 1, i]) * half
     worst = max(abs(r0) - s0, abs(r1) - s1)
     for i in range(m):
+        if worst > 0.0:
+            return worst
         norm, ex, ey = _direction(A, t, i)
         if norm == 0.0:
             continue
