@@ -370,13 +370,14 @@ def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
     iterates are :func:`_newton`'s (same answer, bit for bit); at most
     ``min(max_iter, _FIRST_ITER)`` steps. ``solved`` only when the gradient met the
     tolerance of :func:`solve_frames` and the answer proves ``b`` inside the zonotope
-    (:func:`_inside`), so that the exact test and the face solve are not needed. A frame
+    (:func:`_inside`'s test, on a lower bound of its Gram matrix that the last evaluation
+    gives: see the code), so that the exact test and the face solve are not needed. A frame
     whose ``b`` lies outside along a coordinate axis (the first directions of
     :func:`_violation`, in its arithmetic: most frames out of reach) returns at once, as
     Newton cannot converge there (its ~10 steps and line searches cost ~2 us a frame).
     Every other frame (outside or near the boundary, rank-deficient, slow) takes the
-    general path from the start. Writes ``a`` and ``nu`` (overwritten by the general path where
-    not solved). Start point and 2x2 shift as in :func:`_newton`.
+    general path from the start. Writes ``a`` and ``nu`` (overwritten by the general path
+    where not solved). Start point and 2x2 shift as in :func:`_newton`.
     """
     m = A.shape[2]
     mid = 0.5 * (lo + hi)
@@ -428,12 +429,15 @@ def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
         h00 = 0.0
         h01 = 0.0
         h11 = 0.0
+        slack = hi - lo  # the least slack of a free muscle to its bounds
         for i in range(m):  # as _evaluate at p = 2
             a0 = A[t, 0, i]
             a1 = A[t, 1, i]
             x = 0.5 * (a0 * nu0 + a1 * nu1)
             a = lo if x < lo else (hi if x > hi else x)
-            w = 0.5 if (x > lo) & (x < hi) else 0.0
+            free = (x > lo) & (x < hi)
+            w = 0.5 if free else 0.0
+            slack = min(slack, a - lo, hi - a) if free else slack
             a_out[t, i] = a
             g0 -= a0 * a
             g1 -= a1 * a
@@ -443,7 +447,18 @@ def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
         if abs(g0) <= tol and abs(g1) <= tol:
             nu_out[t, 0] = nu0
             nu_out[t, 1] = nu1
-            return _inside(A, t, lo, hi, _INSIDE_RTOL * scale + 2.0 * tol, a_out), it
+            # _inside's proof without its pass over the muscles: its Gram matrix
+            # G = sum s_i^2 A_i A_i^T has s_i = 0 for a muscle at a bound and s_i >= slack
+            # for a free one, so G >= slack^2 sum_free A_i A_i^T = 2 slack^2 H (H of this
+            # evaluation), and _inside's test on that lower bound proves b inside
+            c = 2.0 * slack * slack
+            margin = _INSIDE_RTOL * scale + 2.0 * tol
+            g00 = c * h00
+            g11 = c * h11
+            g01 = c * h01
+            tr = g00 + g11
+            det = g00 * g11 - g01 * g01 - _DET_RTOL * (g00 * g11)
+            return det > (margin * margin + 1e-14 * tr) * tr, it
         if slope > 0.0 and abs(d0 * g0 + d1 * g1) > _CURVATURE * slope:
             # the full step is not _line_search's first (strong Wolfe) choice: a free set
             # far from the last, or rank deficient. That search from the previous point,
