@@ -207,3 +207,33 @@ def test_arm26_columns_are_copied_as_runs_of_slices() -> None:
     runs = geometry._arm26_runs
     np.testing.assert_array_equal(np.concatenate([np.arange(7)[o] for o, _ in runs]), ours)
     np.testing.assert_array_equal(np.concatenate([np.arange(6)[t] for _, t in runs]), theirs)
+
+
+@pytest.mark.parametrize("shoulder", ["pigeon", "arm26"])
+def test_arm26_lengths_keep_the_integrated_brachioradialis_bit_for_bit(shoulder: str) -> None:
+    # with lengths = "arm26" only BRD (which arm26 lacks) is integrated: its length and
+    # speed are those of the all-integrated geometry, the others arm26's, every column set
+    from armrecruit.muscles.arm26_surrogate import Arm26SurrogateGeometry
+
+    arm26 = Arm26SurrogateGeometry.from_package_data()
+    rng = np.random.default_rng(5)
+    q = np.column_stack([rng.uniform(-0.3, 1.2, 300), rng.uniform(0.05, 2.2, 300)])
+    qd = rng.normal(0.0, 1.0, (300, 2))
+    mixed = PigeonGeometry(shoulder_moment_arms=shoulder, lengths="arm26", arm26=arm26)
+    ours = mixed.evaluate(q, qd)
+    integrated = PigeonGeometry().evaluate(q, qd)
+    theirs = arm26.evaluate(q, qd)
+    brd = ours.muscle_names.index("BRD")
+    assert ours.length_m[:, brd].tobytes() == integrated.length_m[:, brd].tobytes()
+    if shoulder == "pigeon":  # BRD's speed: the same shoulder arm (Pigeon's: 0) as integrated
+        speed = integrated.lengthening_speed_m_s[:, brd]
+        assert ours.lengthening_speed_m_s[:, brd].tobytes() == speed.tobytes()
+    else:  # arm26's shoulder arms: BRD does not cross the shoulder
+        speed = -(0.0 * qd[:, 0] + ours.moment_arm_m[:, 1, brd] * qd[:, 1])
+        np.testing.assert_array_equal(ours.lengthening_speed_m_s[:, brd], speed)
+    for name in theirs.muscle_names:
+        i, j = ours.muscle_names.index(name), theirs.muscle_names.index(name)
+        np.testing.assert_array_equal(ours.length_m[:, i], theirs.length_m[:, j])
+        np.testing.assert_array_equal(
+            ours.lengthening_speed_m_s[:, i], theirs.lengthening_speed_m_s[:, j]
+        )

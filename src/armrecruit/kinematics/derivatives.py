@@ -40,6 +40,7 @@ from armrecruit.kinematics.finite_difference import (
 )
 from armrecruit.kinematics.spline import (
     SPLINE_DEGREE,
+    _check_finite_values,
     _checked_factor,
     _derivative,
     _evaluate,
@@ -197,7 +198,7 @@ def compute_kinematics(
             # the record's middle frames are the trajectory's own times, bit for bit
             record_speed = _evaluate(*speed, record_time_s)
             qd_rad_s = record_speed[original]
-            factor = _checked_factor(record_time_s, record_speed)
+            _check_finite_values(record_speed)  # same grid: the same factorization
             acceleration = _derivative(
                 factor.knots, factor.coefficients(record_speed), SPLINE_DEGREE
             )

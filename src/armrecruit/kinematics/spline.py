@@ -17,7 +17,8 @@ because ``make_interp_spline`` cannot return its factorization: at 121 frames on
 costs 59 us instead of 103 us, and the two splines of ``accelerations_from="speeds"`` 71 us
 instead of 206 us (at 10^5 frames 40 ms against 43 ms, and 50 ms against 86 ms:
 ``benchmarks/bench_kinematics.py``). Where scipy lacks them (scipy < 1.15),
-``make_interp_spline`` itself is called. No factorization outlives its call.
+``make_interp_spline`` itself is called. The factorizations of recent grids are kept
+(:data:`SPLINE_FACTORS`, bounded in count and bytes).
 """
 
 from __future__ import annotations
@@ -89,6 +90,12 @@ class _NaturalQuintic:
             raise _singular(time_s)
         self.lu, self.pivots = lu, pivots
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the arrays this factorization holds (times, knots, LU band, pivots)."""
+        arrays = (self.time_s, self.knots, self.lu, self.pivots)
+        return sum(array.nbytes for array in arrays if array is not None)
+
     def coefficients(self, values: np.ndarray) -> np.ndarray:
         """B-spline coefficients (n + 4,) or (n + 4, k) of the spline through ``values``.
 
@@ -119,14 +126,19 @@ class SplineFactors:
 
     Factoring the collocation system costs more than solving it for a short motion, and a
     run differentiates the same grid several times (angles, then speeds; each variant of
-    ``reproduce``; each call of a notebook loop). Grids of up to ``max_frames`` frames are
-    kept, the ``size`` most recent; a factorization is immutable, so sharing it is safe.
-    This is the kinematics' one cache (``benchmarks/bench_kinematics.py`` measures it).
+    ``reproduce``; each call of a notebook loop or a load sweep). Grids of up to
+    ``max_frames`` frames are kept, the ``size`` most recent whose factorizations together
+    hold at most ``max_bytes`` (a grid of 10^5 frames holds ~14 MB: its LU band, knots and
+    times; the default 64 MiB keeps four); a factorization is immutable, so sharing it is
+    safe. This is the kinematics' one cache (``benchmarks/bench_kinematics.py`` measures it).
     """
 
-    def __init__(self, size: int = 8, max_frames: int = 10_000) -> None:
-        self.size, self.max_frames = size, max_frames
+    def __init__(
+        self, size: int = 8, max_frames: int = 1_000_000, max_bytes: int = 64 << 20
+    ) -> None:
+        self.size, self.max_frames, self.max_bytes = size, max_frames, max_bytes
         self._entries: OrderedDict[bytes, _NaturalQuintic] = OrderedDict()
+        self._bytes = 0
         self._lock = threading.Lock()
 
     def get(self, time_s: np.ndarray) -> _NaturalQuintic:
@@ -141,16 +153,23 @@ class SplineFactors:
                 return found
         factor = _NaturalQuintic(np.array(time_s, dtype=np.float64))
         factor.time_s.setflags(write=False)
+        size_bytes = factor.nbytes + len(key)
+        if size_bytes > self.max_bytes:
+            return factor
         with self._lock:
-            self._entries[key] = factor
-            while len(self._entries) > self.size:
-                self._entries.popitem(last=False)
+            if key not in self._entries:
+                self._entries[key] = factor
+                self._bytes += size_bytes
+            while len(self._entries) > self.size or self._bytes > self.max_bytes:
+                old_key, old = self._entries.popitem(last=False)
+                self._bytes -= old.nbytes + len(old_key)
         return factor
 
     def clear(self) -> None:
         """Forget every factorization."""
         with self._lock:
             self._entries.clear()
+            self._bytes = 0
 
 
 def _singular(time_s: np.ndarray) -> InputError:
@@ -177,17 +196,29 @@ def _checked_factor(time_s: np.ndarray, values: np.ndarray) -> _NaturalQuintic:
             f"{time_s.size}; fix: give a longer trajectory or pass "
             "derivatives='finite-difference' (--derivatives finite-difference)"
         )
-    if not (np.isfinite(time_s).all() and np.isfinite(values).all()):
-        raise InputError(
-            "expected finite time and values for the spline; found NaN or inf; fix: fill "
-            "missing samples"
-        )
+    if not np.isfinite(time_s).all():
+        raise _not_finite()
+    _check_finite_values(values)
     if (time_s[1:] <= time_s[:-1]).any():  # np.diff(time_s) <= 0 for finite times
         raise InputError(
             "expected strictly increasing time for the spline; found equal or decreasing "
             "steps; fix: sort the frames and drop duplicates"
         )
     return SPLINE_FACTORS.get(time_s)
+
+
+def _not_finite() -> InputError:
+    return InputError(
+        "expected finite time and values for the spline; found NaN or inf; fix: fill "
+        "missing samples"
+    )
+
+
+def _check_finite_values(values: np.ndarray) -> None:
+    """Refuse NaN or inf in the values of a spline (the message of :func:`_checked_factor`);
+    a second spline on a grid already factored needs only this check."""
+    if not np.isfinite(values).all():
+        raise _not_finite()
 
 
 #: The process's spline factorizations (:class:`SplineFactors`).

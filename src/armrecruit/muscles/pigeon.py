@@ -458,6 +458,12 @@ class PigeonGeometry:
         )
 
     @cached_property
+    def _integrated_columns(self) -> np.ndarray:
+        """Columns of :attr:`integrated_muscles` (the others' lengths are arm26's)."""
+        integrated = self.integrated_muscles
+        return np.array([i for i, n in enumerate(self.muscle_names) if n in integrated], int)
+
+    @cached_property
     def _arm26_runs(self) -> tuple[tuple[slice, slice], ...]:
         """:attr:`_arm26_columns` as runs of consecutive columns on both sides, as slices."""
         ours, theirs = self._arm26_columns
@@ -506,23 +512,25 @@ class PigeonGeometry:
         powers = theta_deg[:, None] ** np.arange(coefficients.shape[0] + 1)  # (n, 7)
         # (1e-3 * powers) @ coefficients, as ``1e-3 * powers @ coefficients`` groups
         elbow_arm_m = _row_blocks_matmul(1e-3 * powers[:, :-1], coefficients)  # (n, m)
-        # mm * degree -> m * rad
-        antiderivative = (
-            math.radians(1.0)
-            * 1e-3
-            * (_row_blocks_matmul(powers[:, 1:], integral) - antiderivative_ref)
-        )
-        length_m = reference - shoulder_arm * (q[:, :1] - self.reference_q_rad[0])
-        length_m -= antiderivative
         moment_arm_m = np.empty((elbow.size, 2, shoulder_arm.size))  # (n, 2, m)
         # with arm26's shoulder arms, BRD (the only muscle arm26 lacks) does not cross it
         moment_arm_m[:, 0] = 0.0 if self.shoulder_moment_arms == "arm26" else shoulder_arm
         moment_arm_m[:, 1] = elbow_arm_m
-        speed_m_s = moment_arm_m[:, 0] * qd[:, :1]
-        speed_m_s += elbow_arm_m * qd[:, 1:]
+        # the integrated muscles' columns (all, or those arm26 lacks: arm26 writes the others)
+        kept = slice(None) if self.lengths == "integrated" else self._integrated_columns
+        # mm * degree -> m * rad
+        antiderivative = (
+            math.radians(1.0)
+            * 1e-3
+            * (_row_blocks_matmul(powers[:, 1:], integral)[:, kept] - antiderivative_ref[kept])
+        )
+        length_m = reference[kept] - shoulder_arm[kept] * (q[:, :1] - self.reference_q_rad[0])
+        length_m -= antiderivative
+        speed_m_s = moment_arm_m[:, 0, kept] * qd[:, :1]
+        speed_m_s += elbow_arm_m[:, kept] * qd[:, 1:]
         np.negative(speed_m_s, out=speed_m_s)
-        if self.lengths == "arm26":  # arm26's speeds overwrite these for its muscles
-            self._take_arm26(q, qd, moment_arm_m, length_m, speed_m_s)
+        if self.lengths == "arm26":  # arm26's lengths and speeds for its muscles
+            length_m, speed_m_s = self._with_arm26(q, qd, moment_arm_m, length_m, speed_m_s)
         return GeometryState(
             length_m=length_m,
             lengthening_speed_m_s=speed_m_s,
@@ -530,6 +538,23 @@ class PigeonGeometry:
             muscle_names=self.muscle_names,
             coordinate_names=self.coordinate_names,
         )
+
+    def _with_arm26(
+        self,
+        q: np.ndarray,
+        qd: np.ndarray,
+        moment_arm_m: np.ndarray,
+        integrated_length_m: np.ndarray,
+        integrated_speed_m_s: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Full (n, m) lengths and speeds: the integrated muscles' columns given, the others
+        arm26's (:meth:`_take_arm26`, which also writes arm26's moment arms if selected)."""
+        shape = (q.shape[0], moment_arm_m.shape[2])
+        length_m, speed_m_s = np.empty(shape), np.empty(shape)
+        length_m[:, self._integrated_columns] = integrated_length_m
+        speed_m_s[:, self._integrated_columns] = integrated_speed_m_s
+        self._take_arm26(q, qd, moment_arm_m, length_m, speed_m_s)
+        return length_m, speed_m_s
 
     def _take_arm26(
         self,
