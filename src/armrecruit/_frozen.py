@@ -17,11 +17,19 @@ import numpy as np
 __all__ = ["freeze_array_fields"]
 
 
+# The field names of each dataclass frozen so far (``dataclasses.fields`` builds its tuple
+# on every call; a class's fields never change).
+_FIELD_NAMES: dict[type, tuple[str, ...]] = {}
+
+
 def freeze_array_fields(instance: Any) -> None:
     """Replace every ndarray field of a (frozen) dataclass instance by a read-only view."""
-    for field in fields(instance):
-        value = getattr(instance, field.name)
+    names = _FIELD_NAMES.get(type(instance))
+    if names is None:
+        names = _FIELD_NAMES.setdefault(type(instance), tuple(f.name for f in fields(instance)))
+    for name in names:
+        value = getattr(instance, name)
         if isinstance(value, np.ndarray) and value.flags.writeable:
             view = value.view()
             view.flags.writeable = False
-            object.__setattr__(instance, field.name, view)
+            object.__setattr__(instance, name, view)

@@ -149,7 +149,7 @@ def validate_loads(loads_kg: float | Iterable[float]) -> tuple[float, ...]:
         raise InputError(
             f"expected hand loads >= 0 kg; found {bad[0]:g} kg; fix: pass non-negative loads"
         )
-    labels = Counter(f"{load:g}" for load in loads)  # the case folders are load_{L:g}kg
+    labels = Counter(f"{load:g}" for load in loads) if len(loads) > 1 else {}  # load_{L:g}kg
     repeated = sorted(label for label, count in labels.items() if count > 1)
     if repeated:
         raise InputError(

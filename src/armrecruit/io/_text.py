@@ -158,11 +158,18 @@ def read_bytes_checked(path: Path, kind: str, max_bytes: int | None = None) -> b
             f"{status.st_size} bytes",
             f"pass max_bytes= or set {MAX_INPUT_BYTES_ENV} to a larger limit (see {CONVENTIONS})",
         )
-    try:
-        with open(path, "rb", buffering=0) as handle:
-            head = handle.read(_SNIFF_BYTES)
+    try:  # os.read: the single read(2) of an unbuffered file object, without the object
+        descriptor = os.open(path, os.O_RDONLY)
+        try:
+            head = os.read(descriptor, _SNIFF_BYTES)
             _refuse_binary(head, path, kind)
-            raw = head + handle.read(limit + 1 - len(head)) if len(head) == _SNIFF_BYTES else head
+            raw = (
+                head + os.read(descriptor, limit + 1 - len(head))
+                if len(head) == _SNIFF_BYTES
+                else head
+            )
+        finally:
+            os.close(descriptor)
     except OSError as exc:
         raise _unreadable(path, kind, exc) from None
     if len(raw) > limit:  # the file grew since stat
@@ -228,7 +235,7 @@ def read_text(
         The file is missing, not a regular file, unreadable, too large, empty, binary or
         not UTF-8.
     """
-    path = Path(path)
+    path = path if isinstance(path, Path) else Path(path)
     raw = read_bytes_checked(path, kind, max_bytes)
     if not raw or raw.isspace():
         raise input_error(

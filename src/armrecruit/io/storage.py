@@ -189,10 +189,13 @@ def _first_bad_row(lines: list[str], first_line: int, columns: list[str], path: 
     )
 
 
-def _refuse_unusual_characters(lines: list[str], first_line: int, path: Path) -> None:
+def _refuse_unusual_characters(
+    lines: list[str], first_line: int, path: Path, joined: str | None = None
+) -> None:
     """Data rows hold tabs and printable ASCII only (a non-ASCII digit, a control
-    character or a vertical tab is refused, naming its line)."""
-    joined = "".join(lines)
+    character or a vertical tab is refused, naming its line); ``joined`` is
+    ``"".join(lines)`` when the caller has it."""
+    joined = "".join(lines) if joined is None else joined
     # deleting the allowed bytes must leave nothing (C speed)
     if joined.isascii() and not joined.encode("ascii").translate(None, _PLAIN_BYTES):
         return
@@ -228,8 +231,9 @@ def _parse_rows(lines: list[str], first_line: int, columns: list[str], path: Pat
     -------
     ndarray, shape (n, len(columns))
     """
-    _refuse_unusual_characters(lines, first_line, path)
-    if not "".join(lines).strip():
+    joined = "".join(lines)
+    _refuse_unusual_characters(lines, first_line, path, joined)
+    if not joined or joined.isspace():  # = not joined.strip()
         require_rows([], f"the column labels (line {first_line - 1})", path)
     n_columns = len(columns)
     try:
@@ -280,7 +284,11 @@ def _labels(lines: list[str], end: int, path: Path) -> tuple[int, list[str], flo
             "only 'time'",
             "export the coordinates together with time",
         )
-    duplicated = sorted(label for label, count in Counter(columns).items() if count > 1)
+    duplicated = (
+        sorted(label for label, count in Counter(columns).items() if count > 1)
+        if len(set(columns)) != len(columns)
+        else ()
+    )
     if duplicated:
         raise input_error(
             f"unique column labels on line {label_index + 1} of {path}",

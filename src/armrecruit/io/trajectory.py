@@ -323,9 +323,10 @@ def _rename(table: _Table, column_map: Mapping[str, str], path: Path) -> tuple[s
 def _check_plausible_units(table: _Table, unit: AngleUnit, path: Path) -> None:
     """Warn on degrees that look like radians, refuse radians that look like degrees, warn
     on seconds that look like milliseconds."""
-    largest = float(np.max(np.abs(table.data)))
+    magnitude = np.abs(table.data)
+    largest = float(magnitude.max())
     if unit == "rad" and largest > RADIANS_LIMIT:
-        column = int(np.argmax(np.max(np.abs(table.data), axis=0)))
+        column = int(np.argmax(magnitude.max(axis=0)))
         raise input_error(
             f"angles in radians (|angle| <= 2 pi) in {path}",
             f"{number(largest)} in column {show(table.written[column])}, which looks like degrees",
@@ -404,7 +405,7 @@ def read_trajectory(
     >>> trajectory.names, trajectory.angles_rad[:, 0].round(4).tolist()
     (('r_elbow_flex',), [0.0, 1.5708])
     """
-    path = Path(path)
+    path = path if isinstance(path, Path) else Path(path)
     given = _check_angle_unit(angle_unit)
     table = _read_table(path, max_bytes)
     unit = _resolve_unit(table.unit, table.how, given, path)
