@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
+from scipy.interpolate import BSpline
 
 from armrecruit.io.trajectory import Trajectory
 from armrecruit.kinematics import spline
@@ -45,3 +47,20 @@ def test_a_cached_long_factorization_gives_the_bits_of_a_fresh_one(monkeypatch) 
         assert len(spline.SPLINE_FACTORS._entries) == 1  # one grid, both splines of "speeds"
         for name in ("q_rad", "qd_rad_s", "qdd_rad_s2"):
             assert getattr(cached, name).tobytes() == getattr(fresh, name).tobytes(), name
+
+
+@pytest.mark.parametrize("shape", [(40,), (40, 3)])
+def test_evaluate_is_bsplines_call_bit_for_bit(shape: tuple[int, ...]) -> None:
+    # _evaluate calls scipy's C evaluation directly: the same bits as BSpline.__call__, at
+    # the knots, between them and at the ends, for 1-D and 2-D coefficients, degrees 5..3
+    rng = np.random.default_rng(11)
+    time_s = np.cumsum(rng.uniform(0.005, 0.02, shape[0]))
+    values = rng.standard_normal(shape)
+    spline_ = spline.natural_quintic_spline(time_s, values)
+    at_s = np.concatenate([time_s, rng.uniform(time_s[0], time_s[-1], 57)])
+    knots, coefficients, degree = spline_.t, spline_.c, 5
+    for _ in range(3):
+        ours = spline._evaluate(knots, coefficients, degree, at_s)
+        theirs = BSpline(knots, coefficients, degree)(at_s)
+        assert ours.shape == theirs.shape and ours.tobytes() == theirs.tobytes()
+        knots, coefficients, degree = spline._derivative(knots, coefficients, degree)

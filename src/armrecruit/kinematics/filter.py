@@ -92,13 +92,13 @@ def uniform_sample_rate_hz(time_s: np.ndarray) -> float:
             f"{time_s.shape}; fix: give a longer trajectory"
         )
     duration_s = float(time_s[-1] - time_s[0])
-    steps_s = np.diff(time_s)
+    steps_s = time_s[1:] - time_s[:-1]  # np.diff(time_s)
     # the median step, so that one gap is reported as that gap, not as every other step
     median_dt_s = _median(steps_s)
-    tolerance_s = UNIFORM_TOLERANCE * max(float(np.max(np.abs(time_s))), duration_s)
-    deviation_s = np.abs(steps_s - median_dt_s)
-    bad = np.flatnonzero(deviation_s > tolerance_s)
-    if bad.size:
+    tolerance_s = UNIFORM_TOLERANCE * max(float(np.abs(time_s).max()), duration_s)
+    outside = np.abs(steps_s - median_dt_s) > tolerance_s
+    if outside.any():
+        bad = np.flatnonzero(outside)
         i = int(bad[0])
         raise InputError(
             f"expected uniform sampling for the low-pass filter (steps {median_dt_s:.6g} s "

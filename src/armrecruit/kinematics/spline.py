@@ -38,8 +38,11 @@ try:  # the matrix assembly of make_interp_spline (private scipy helpers, scipy 
     from scipy.interpolate._bsplines import _handle_lhs_derivatives
 
     _HAVE_COLOC = hasattr(_dierckx, "_coloc")
+    # the C evaluation behind BSpline.__call__ (its Python part is array-API dispatch, checks
+    # and reshapes: ~20 us of the ~30 us of one evaluation at 121 frames)
+    _HAVE_EVALUATE = hasattr(_dierckx, "evaluate_spline")
 except ImportError:  # pragma: no cover - other scipy versions take the public path
-    _HAVE_COLOC = False
+    _HAVE_COLOC = _HAVE_EVALUATE = False
 
 __all__ = [
     "MIN_SPLINE_FRAMES",
@@ -258,8 +261,24 @@ def _derivative(
 def _evaluate(
     knots: np.ndarray, coefficients: np.ndarray, degree: int, at_s: np.ndarray
 ) -> np.ndarray:
-    """``BSpline(knots, coefficients, degree)(at_s)`` (time on axis 0)."""
-    return BSpline.construct_fast(knots, coefficients, degree, axis=0)(at_s)
+    """``BSpline(knots, coefficients, degree)(at_s)`` (time on axis 0).
+
+    The one C call that ``BSpline.__call__`` makes (``extrapolate=True``, ``nu=0``) on the
+    arrays it would pass, so the values are the same bits.
+    """
+    if not _HAVE_EVALUATE:  # pragma: no cover - other scipy versions take the public path
+        return BSpline.construct_fast(knots, coefficients, degree, axis=0)(at_s)
+    at_s = np.asarray(at_s)
+    coefficients = np.ascontiguousarray(coefficients)
+    values = _dierckx.evaluate_spline(
+        np.ascontiguousarray(knots),
+        coefficients.reshape(coefficients.shape[0], -1),
+        degree,
+        np.ascontiguousarray(at_s.ravel(), dtype=np.float64),
+        0,
+        True,
+    )
+    return values.reshape(at_s.shape + coefficients.shape[1:])
 
 
 def natural_quintic_spline(time_s: np.ndarray, values: np.ndarray) -> BSpline:
