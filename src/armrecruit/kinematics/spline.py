@@ -154,8 +154,7 @@ class SplineFactors:
             if found is not None:
                 self._entries.move_to_end(key)
                 return found
-        factor = _NaturalQuintic(np.array(time_s, dtype=np.float64))
-        factor.time_s.setflags(write=False)
+        factor = _NaturalQuintic(np.frombuffer(key, dtype=np.float64))  # read-only, no copy
         size_bytes = factor.nbytes + len(key)
         if size_bytes > self.max_bytes:
             return factor
