@@ -5,10 +5,13 @@ Run: ``python benchmarks/bench_analyze.py [path/to/opensim-arm26]`` (default: th
 
 Prints
 
-1. ``armrecruit.analyze`` on a 100,000-frame trajectory (goal >= 1,000,000 frames/s), then
-   the time of each stage of that run (kinematics, inverse dynamics, muscle geometry and
-   force capacity, the static-optimization call) called alone, and the time outside the
-   solver call (the whole run minus the solver call);
+1. ``armrecruit.analyze`` on a 100,000-frame trajectory (goal >= 1,000,000 frames/s), run
+   again on the same motion (as a load sweep or a notebook loop does: the kept spline
+   factorization of its time grid is reused) and as a new motion (the factorizations
+   cleared before each call), then the time of each stage of that run (kinematics,
+   inverse dynamics, muscle geometry and force capacity, the static-optimization call)
+   called alone, and the time outside the solver call (the whole run minus the solver
+   call);
 2. on OpenSim's 121-frame tutorial motion, ``armrecruit.analyze`` (model ``arm26``, the
    settings that match OpenSim: no passive force, a >= 0.01, accelerations from the speeds,
    6 Hz low-pass) against OpenSim 4.6's AnalyzeTool + StaticOptimization on the same motion,
@@ -33,6 +36,7 @@ import numpy as np
 
 import armrecruit
 from armrecruit.io.trajectory import Trajectory
+from armrecruit.kinematics.spline import SPLINE_FACTORS
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_ARM26 = REPO.parent / "shared" / "reference" / "opensim-arm26"
@@ -117,7 +121,15 @@ def bench_long(model_name: str) -> None:
     n = trajectory.time_s.size
     rate = n / seconds
     print(f"analyze, {model_name:5s}, {n:,} frames: {seconds * 1e3:8.1f} ms", end="")
-    print(f" = {rate:12,.0f} frames/s (goal 1,000,000)")
+    print(f" = {rate:12,.0f} frames/s (goal 1,000,000; the same motion again)")
+
+    def new_motion() -> object:
+        SPLINE_FACTORS.clear()  # as a motion on a grid the process has not seen
+        return armrecruit.analyze(trajectory, model=model)
+
+    fresh_s = best_time_s(new_motion, repeats=5)
+    print(f"  {'a new motion (spline factorizations cleared)':40s} {fresh_s * 1e3:8.1f} ms", end="")
+    print(f" = {n / fresh_s:12,.0f} frames/s")
     stages = stage_times_s(model_name, trajectory)
     for label, stage_s in stages.items():
         print(f"  {label:40s} {stage_s * 1e3:8.1f} ms")
@@ -146,6 +158,12 @@ def bench_versus_opensim(arm26_dir: Path) -> None:
             assert error_n < 2.0, f"armrecruit and OpenSim disagree by {error_n:.3f} N"
             opensim_s = best_time_s(opensim_run, repeats=3)
         file_s = best_time_s(lambda: armrecruit.analyze(motion, **MATCH_OPENSIM), repeats=50)
+
+        def new_file() -> object:
+            SPLINE_FACTORS.clear()  # as a file on a time grid the process has not seen
+            return armrecruit.analyze(motion, **MATCH_OPENSIM)
+
+        new_file_s = best_time_s(new_file, repeats=50)
         trajectory = armrecruit.read_trajectory(motion)
         model = armrecruit.load_model("arm26")
         options = {**MATCH_OPENSIM, "model": model}
@@ -154,6 +172,7 @@ def bench_versus_opensim(arm26_dir: Path) -> None:
     print(f"  OpenSim 4.6 AnalyzeTool + StaticOptimization: {opensim_s * 1e3:10.1f} ms")
     for label, seconds in (
         ("armrecruit.analyze(file, model name):    ", file_s),
+        ("  the same, spline factorization cleared:", new_file_s),
         ("armrecruit.analyze(trajectory, ArmModel):", memory_s),
     ):
         print(f"  {label}      {seconds * 1e3:10.3f} ms  ({opensim_s / seconds:7.0f}x, goal 1000x)")
