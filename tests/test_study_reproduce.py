@@ -3,7 +3,9 @@ columns, findings that follow from the results, a golden value, atomic output, t
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import math
 import subprocess
 import sys
@@ -32,25 +34,32 @@ def _header(path: Path) -> list[str]:
 
 
 @pytest.fixture(scope="module")
-def cli_out(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """One default ``armrecruit reproduce --quiet`` run."""
+def cli_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
+    """One default ``armrecruit reproduce --quiet`` run: its folder and its stderr."""
     from armrecruit.cli import main
 
     out = tmp_path_factory.mktemp("cli") / "r"
+    err = io.StringIO()
     # exit 0 although the paper model (arm26's per-head shoulder moment arms, issue 10)
     # cannot hold 5 and 8 kg over the whole motion: infeasible frames at the study's loads
     # are part of the reproduction's answer (flagged, reported); only unconverged frames
     # exit 1. Pigeon's constants (paper-pigeon) held them.
-    assert main(["reproduce", "--out", str(out), "--quiet"]) == 0
-    return out
+    with contextlib.redirect_stderr(err):
+        assert main(["reproduce", "--out", str(out), "--quiet"]) == 0
+    return out, err.getvalue()
 
 
-def test_reproduce_notes_the_loads_the_muscles_cannot_hold(tmp_path, capsys):
-    from armrecruit.cli import main
+@pytest.fixture(scope="module")
+def cli_out(cli_run: tuple[Path, str]) -> Path:
+    return cli_run[0]
 
-    assert main(["reproduce", "--out", str(tmp_path / "r"), "--load-kg", "0", "8"]) == 0
-    err = capsys.readouterr().err
-    assert "note: the muscles cannot hold 8 kg" in err
+
+def test_reproduce_notes_the_loads_the_muscles_cannot_hold(cli_run):
+    # the default run (no second reproduction with figures for this): the note names the
+    # loads held by no activation, in order, and --quiet (no progress lines) keeps it
+    err = cli_run[1]
+    assert "note: the muscles cannot hold 5 kg, 8 kg through the whole motion" in err
+    assert "solved" not in err
 
 
 def test_cli_writes_every_file(cli_out: Path):
@@ -238,8 +247,13 @@ def test_bad_inputs_are_input_errors_and_write_nothing(tmp_path):
 
 
 def test_progress_lines_and_timings(tmp_path):
+    # one load, no sweep, no variants: every stage still reports (solve, figures, report);
+    # the messages and timings do not depend on how many loads are solved
     messages: list[str] = []
-    result = reproduce(out=tmp_path / "r", progress=messages.append)
+    result = reproduce(
+        out=tmp_path / "r", loads_kg=(0.0,), fine_sweep_kg=None, variants=False,
+        progress=messages.append,
+    )  # fmt: skip
     assert any(m.startswith("solved ") for m in messages)
     assert "drawing figures" in messages and "writing the report" in messages
     assert math.isfinite(result.timings_s["numerical"])

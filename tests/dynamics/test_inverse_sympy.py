@@ -13,9 +13,12 @@ from armrecruit.model.model import ArmModel, load_model
 LOADS_KG = (0.0, 5.0)
 
 
+# Zero components and inertia entries are left out of the sympy expressions (they add
+# nothing but terms for sympy to simplify away: about a third of the derivation's time).
 def _vector(frame: me.ReferenceFrame, values: np.ndarray) -> me.Vector:
+    axes = (frame.x, frame.y, frame.z)
     return sum(
-        (float(v) * axis for v, axis in zip(values, (frame.x, frame.y, frame.z), strict=True)),
+        (float(v) * axis for v, axis in zip(values, axes, strict=True) if v != 0.0),
         me.Vector(0),
     )
 
@@ -23,14 +26,20 @@ def _vector(frame: me.ReferenceFrame, values: np.ndarray) -> me.Vector:
 def _inertia(frame: me.ReferenceFrame, tensor: np.ndarray) -> me.Dyadic:
     axes = (frame.x, frame.y, frame.z)
     return sum(
-        (float(tensor[i, j]) * (axes[i] | axes[j]) for i in range(3) for j in range(3)),
+        (
+            float(tensor[i, j]) * (axes[i] | axes[j])
+            for i in range(3)
+            for j in range(3)
+            if tensor[i, j] != 0.0
+        ),
         me.Dyadic(0),
     )
 
 
 def kane_inverse_dynamics(model: ArmModel):
     """tau(q, u, udot, m_L) from Kane's equations, lambdified (frames built by sympy)."""
-    load_kg = sp.Symbol("m_L", nonnegative=True)
+    # no assumption on m_L: sympy's assumption queries on it cost a quarter of the time
+    load_kg = sp.Symbol("m_L")
     q1, q2 = me.dynamicsymbols("q1 q2")
     u1, u2 = me.dynamicsymbols("u1 u2")
     ground = me.ReferenceFrame("N")
