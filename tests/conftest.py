@@ -55,3 +55,29 @@ def arm26_motion(arm26_dir: Path) -> Path:
 def arm26_osim(arm26_dir: Path) -> Path:
     """OpenSim's arm26 model file."""
     return _require(arm26_dir / "arm26.osim")
+
+
+# --------------------------------------------------------------------------- xdist
+# ``--dist loadscope`` sends a whole module to one worker, so a module-scoped fixture runs
+# once. Modules that share one expensive session fixture are sent together as one scope
+# (the fixture then runs once, not once per module or per worker).
+XDIST_SHARED_SCOPES = {
+    "tests/report/": "tests/report",  # the reproduction with figures (report/conftest.py)
+}
+
+
+@pytest.hookimpl(optionalhook=True, tryfirst=True)
+def pytest_xdist_make_scheduler(config: pytest.Config, log: object) -> object | None:
+    """loadscope, with the modules of :data:`XDIST_SHARED_SCOPES` as one scope each."""
+    if config.getvalue("dist") != "loadscope":
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+
+    class SharedScopeScheduling(LoadScopeScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            for prefix, scope in XDIST_SHARED_SCOPES.items():
+                if nodeid.startswith(prefix):
+                    return scope
+            return super()._split_scope(nodeid)
+
+    return SharedScopeScheduling(config, log)
