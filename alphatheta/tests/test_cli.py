@@ -44,15 +44,16 @@ def pre_post(tmp_path, make_synthetic):
 
 @pytest.fixture(scope="module")
 def default_compare(tmp_path_factory, make_synthetic):
-    """One ``compare PRE POST --fs 128`` run, shared by the tests that read its output or
-    need a previous output to replace (its figures make it the module's costliest step):
-    the output folder and what the command printed."""
+    """One ``compare PRE POST --fs 128 --channels O1,O2`` run, shared by the tests that read
+    its output or need a previous output to replace (its figures make it the module's
+    costliest step): the output folder and what the command printed."""
     root = tmp_path_factory.mktemp("default_compare")
     pre, post = _pre_post_files(root, make_synthetic)
     out = root / "cmp"
     printed = io.StringIO()
+    argv = ["compare", str(pre), str(post), "--fs", "128", "--channels", "O1,O2", "--out", str(out)]
     with contextlib.redirect_stdout(printed):
-        code = main(["compare", str(pre), str(post), "--fs", "128", "--out", str(out)])
+        code = main(argv)
     assert code == 0
     return out, printed.getvalue()
 
@@ -143,24 +144,8 @@ def test_analyze_single_channel_has_no_mean_row(pre_post, tmp_path):
     assert windows["n_windows_dropped"] == "0" and windows["reject_ptp_uv"] == "500"
 
 
-def test_compare_writes_summary_and_self_contained_report(pre_post, tmp_path):
-    out = tmp_path / "cmp"
-    assert (
-        main(
-            [
-                "compare",
-                str(pre_post[0]),
-                str(pre_post[1]),
-                "--fs",
-                "128",
-                "--channels",
-                "O1,O2",
-                "--out",
-                str(out),
-            ]
-        )
-        == 0
-    )
+def test_compare_writes_summary_and_self_contained_report(default_compare):
+    out = default_compare[0]  # compare PRE POST --fs 128 --channels O1,O2
     summary = _rows(out / "summary.csv")
     assert list(summary[0]) == ["channel", "measure", "pre", "post", "change", "percent_change"]
     ratio = next(r for r in summary if r["channel"] == "O1" and r["measure"] == "alpha_theta_ratio")

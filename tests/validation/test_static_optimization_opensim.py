@@ -64,8 +64,12 @@ def opensim_runs(
             load_kg=load,
             reserves_n_m=reserves,
             # IPOPT runs every infeasible frame to the iteration limit (about 3.5 s per
-            # frame at 1000): OpenSim's own default of 100 fails the same frames.
-            max_iterations=1000 if reserves is not None or load == 0.0 else 100,
+            # frame at 1000, 25 ms at 100, OpenSim's own default, which fails the same
+            # frames). 30 fails the same frames again and solves every feasible frame to the
+            # same forces as 100 (checked at 5 and 8 kg: identical flags, identical forces);
+            # only the failed frames' logged violation is compared, never their values. A
+            # feasible frame needing more than 30 iterations would show as a flag mismatch.
+            max_iterations=1000 if reserves is not None or load == 0.0 else 30,
         )
     return runs
 
