@@ -64,20 +64,46 @@ def arm26_osim(arm26_dir: Path) -> Path:
 XDIST_SHARED_SCOPES = {
     "tests/report/": "tests/report",  # the reproduction with figures (report/conftest.py)
 }
+# The longest scopes (CPU seconds measured in one run, rounded), handed out first so that
+# neither worker ends the run alone on one of them; xdist's own order (most tests first)
+# would put the one-test numba-cache subprocess last. The rest keep xdist's order.
+XDIST_LONGEST_FIRST = (
+    "tests/validation/test_static_optimization_opensim.py",  # ~12 s: nine OpenSim runs
+    "tests/test_study_reproduce.py",  # ~14 s: reproductions with figures
+    "tests/hostile/test_outputs_numba_cache.py",  # ~9 s: one cold-compile subprocess
+    "tests/optimization/test_reference.py",  # ~11 s: per-frame scipy references
+    "tests/validation/test_arm26_geometry_opensim.py",  # ~7 s: OpenSim sampling
+    "tests/report",  # ~8 s: one reproduction with figures and a subprocess drawing again
+    "alphatheta/tests/test_cli.py",  # ~8 s
+    "alphatheta/tests/hostile/test_fuzz.py",  # ~6 s: hypothesis through the CLI
+    "tests/uncertainty/test_cli_outputs.py",  # ~6 s
+    "tests/optimization/test_assist.py",  # ~6 s
+)
 
 
 @pytest.hookimpl(optionalhook=True, tryfirst=True)
 def pytest_xdist_make_scheduler(config: pytest.Config, log: object) -> object | None:
-    """loadscope, with the modules of :data:`XDIST_SHARED_SCOPES` as one scope each."""
+    """loadscope, with the modules of :data:`XDIST_SHARED_SCOPES` as one scope each and
+    the scopes of :data:`XDIST_LONGEST_FIRST` sent out first."""
     if config.getvalue("dist") != "loadscope":
         return None
     from xdist.scheduler import LoadScopeScheduling
 
     class SharedScopeScheduling(LoadScopeScheduling):
+        ordered = False
+
         def _split_scope(self, nodeid: str) -> str:
             for prefix, scope in XDIST_SHARED_SCOPES.items():
                 if nodeid.startswith(prefix):
                     return scope
             return super()._split_scope(nodeid)
+
+        def _assign_work_unit(self, node: object) -> None:
+            if not self.ordered:  # the queue is complete before the first unit goes out
+                self.ordered = True
+                for scope in reversed(XDIST_LONGEST_FIRST):
+                    if scope in self.workqueue:
+                        self.workqueue.move_to_end(scope, last=False)
+            super()._assign_work_unit(node)
 
     return SharedScopeScheduling(config, log)
