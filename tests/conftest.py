@@ -63,6 +63,9 @@ def arm26_osim(arm26_dir: Path) -> Path:
 # (the fixture then runs once, not once per module or per worker).
 XDIST_SHARED_SCOPES = {
     "tests/report/": "tests/report",  # the reproduction with figures (report/conftest.py)
+    # the real EEG (alphatheta/tests/conftest.py; a pip download when the cache is off)
+    "alphatheta/tests/test_cli.py": "alphatheta/tests/test_cli.py",
+    "alphatheta/tests/test_validation_mne.py": "alphatheta/tests/test_cli.py",
 }
 # The longest scopes (CPU seconds measured in one run, rounded), handed out first so that
 # neither worker ends the run alone on one of them; xdist's own order (most tests first)
