@@ -88,9 +88,13 @@ XDIST_LONGEST_FIRST = (
 def pytest_xdist_make_scheduler(config: pytest.Config, log: object) -> object | None:
     """loadscope, with the modules of :data:`XDIST_SHARED_SCOPES` as one scope each and
     the scopes of :data:`XDIST_LONGEST_FIRST` sent out first."""
-    if config.getvalue("dist") != "loadscope":
-        return None
     from xdist.scheduler import LoadScopeScheduling
+
+    # the two methods overridden below are xdist's (3.x); without them, xdist's own order
+    if config.getvalue("dist") != "loadscope" or not all(
+        hasattr(LoadScopeScheduling, name) for name in ("_split_scope", "_assign_work_unit")
+    ):
+        return None
 
     class SharedScopeScheduling(LoadScopeScheduling):
         ordered = False
