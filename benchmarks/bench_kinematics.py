@@ -10,6 +10,8 @@ public one:
 * the spline(s): the collocation matrix assembled by ``_dierckx._coloc`` and
   ``_handle_lhs_derivatives`` and factored once, against one ``make_interp_spline`` per spline;
 * the Butterworth design: from ``BUTTERWORTH_DESIGNS`` against ``butter`` + ``sosfilt_zi``;
+* one spline evaluation at the motion's times: ``_dierckx.evaluate_spline`` (the C call of
+  ``BSpline.__call__``, checked bit for bit) against ``BSpline.__call__``;
 * ``compute_kinematics`` end to end.
 """
 
@@ -20,7 +22,7 @@ from collections.abc import Callable
 
 import numpy as np
 from scipy import signal
-from scipy.interpolate import make_interp_spline
+from scipy.interpolate import BSpline, make_interp_spline
 
 from armrecruit.io.trajectory import Trajectory
 from armrecruit.kinematics import filter as lowpass
@@ -116,6 +118,13 @@ def rows(n: int) -> list[tuple[str, float, float]]:
     def design() -> None:
         signal.sosfilt_zi(signal.butter(BUTTERWORTH_ORDER, 0.1, output="sos"))
 
+    factor = spline._NaturalQuintic(record_t)
+    knots, coefficients = factor.knots, factor.coefficients(record_q)
+    assert np.array_equal(  # the kept evaluation is BSpline's, bit for bit
+        spline._evaluate(knots, coefficients, 5, trajectory.time_s),
+        BSpline.construct_fast(knots, coefficients, 5, axis=0)(trajectory.time_s),
+    )
+
     def kinematics(source: str) -> Callable[[], object]:
         return lambda: compute_kinematics(
             trajectory, lowpass_hz=CUTOFF_HZ, accelerations_from=source
@@ -128,6 +137,9 @@ def rows(n: int) -> list[tuple[str, float, float]]:
         ("2 splines (speeds)", best_us(private_splines(2)), best_us(public_splines(2))),
         ("Butterworth design", best_us(lambda: lowpass.BUTTERWORTH_DESIGNS.get(0.1)),
          best_us(design)),
+        ("spline evaluation", best_us(lambda: spline._evaluate(
+            knots, coefficients, 5, trajectory.time_s)), best_us(lambda: BSpline.construct_fast(
+            knots, coefficients, 5, axis=0)(trajectory.time_s))),
         ("compute_kinematics angles", best_us(kinematics("angles")),
          best_us(lambda: public_kinematics(trajectory, "angles"))),
         ("compute_kinematics speeds", best_us(kinematics("speeds")),
