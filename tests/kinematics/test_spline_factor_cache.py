@@ -17,7 +17,7 @@ def test_grids_past_ten_thousand_frames_are_kept_within_the_byte_budget() -> Non
     cache = SplineFactors()
     first = cache.get(long_grid)
     assert cache.get(long_grid.copy()) is first
-    grid_bytes = first.nbytes + long_grid.nbytes  # the factorization and its key
+    grid_bytes = first.nbytes  # the factorization; its times are the key's bytes
     assert grid_bytes > 2_000_000  # the LU band dominates: 16 rows of n + 4 doubles
     # a budget of one grid keeps only the latest grid; a smaller one keeps none
     one = SplineFactors(max_bytes=grid_bytes)
@@ -27,6 +27,9 @@ def test_grids_past_ten_thousand_frames_are_kept_within_the_byte_budget() -> Non
     assert one.get(long_grid) is not kept
     none = SplineFactors(max_bytes=grid_bytes - 1)
     assert none.get(long_grid) is not none.get(long_grid)
+    # a grid longer than max_frames is factored without being kept (nor hashed)
+    short = SplineFactors(max_frames=long_grid.size - 1)
+    assert short.get(long_grid) is not short.get(long_grid)
     # clear forgets the entries and their bytes: the budget holds a grid again
     one.clear()
     again = one.get(long_grid)

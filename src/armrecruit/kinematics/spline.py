@@ -28,6 +28,7 @@ import threading
 from collections import OrderedDict
 
 import numpy as np
+import scipy
 from scipy.interpolate import BSpline, make_interp_spline
 from scipy.linalg import get_lapack_funcs
 
@@ -39,8 +40,11 @@ try:  # the matrix assembly of make_interp_spline (private scipy helpers, scipy 
 
     _HAVE_COLOC = hasattr(_dierckx, "_coloc")
     # the C evaluation behind BSpline.__call__ (its Python part is array-API dispatch, checks
-    # and reshapes: ~20 us of the ~30 us of one evaluation at 121 frames)
-    _HAVE_EVALUATE = hasattr(_dierckx, "evaluate_spline")
+    # and reshapes: ~3 us an evaluation, bench_kinematics.py); the six-argument form that
+    # returns its array is scipy >= 1.16's (1.15's takes an output array as a seventh)
+    _HAVE_EVALUATE = hasattr(_dierckx, "evaluate_spline") and tuple(
+        int(part) for part in scipy.__version__.split(".")[:2]
+    ) >= (1, 16)
 except ImportError:  # pragma: no cover - other scipy versions take the public path
     _HAVE_COLOC = _HAVE_EVALUATE = False
 
@@ -131,14 +135,22 @@ class SplineFactors:
     run differentiates the same grid several times (angles, then speeds; each variant of
     ``reproduce``; each call of a notebook loop or a load sweep). Grids of up to
     ``max_frames`` frames are kept, the ``size`` most recent whose factorizations together
-    hold at most ``max_bytes`` (a grid of 10^5 frames holds ~14 MB: its LU band, knots and
+    hold at most ``max_bytes`` (a grid of 10^5 frames holds ~15 MB: its LU band, knots and
     times; the default 64 MiB keeps four); a factorization is immutable, so sharing it is
     safe. This is the kinematics' one cache (``benchmarks/bench_kinematics.py`` measures it).
+
+    Parameters
+    ----------
+    size : int, optional
+        Most grids kept.
+    max_frames : int, optional
+        Longest grid kept; longer ones are factored without hashing their times (a grid
+        of 4 x 10^5 frames holds ~62 MB, so the default is about what ``max_bytes`` keeps).
+    max_bytes : int, optional
+        Most bytes all kept factorizations hold together.
     """
 
-    def __init__(
-        self, size: int = 8, max_frames: int = 1_000_000, max_bytes: int = 64 << 20
-    ) -> None:
+    def __init__(self, size: int = 8, max_frames: int = 400_000, max_bytes: int = 64 << 20) -> None:
         self.size, self.max_frames, self.max_bytes = size, max_frames, max_bytes
         self._entries: OrderedDict[bytes, _NaturalQuintic] = OrderedDict()
         self._bytes = 0
@@ -155,7 +167,7 @@ class SplineFactors:
                 self._entries.move_to_end(key)
                 return found
         factor = _NaturalQuintic(np.frombuffer(key, dtype=np.float64))  # read-only, no copy
-        size_bytes = factor.nbytes + len(key)
+        size_bytes = factor.nbytes  # its times are the key's bytes
         if size_bytes > self.max_bytes:
             return factor
         with self._lock:
@@ -163,8 +175,7 @@ class SplineFactors:
                 self._entries[key] = factor
                 self._bytes += size_bytes
             while len(self._entries) > self.size or self._bytes > self.max_bytes:
-                old_key, old = self._entries.popitem(last=False)
-                self._bytes -= old.nbytes + len(old_key)
+                self._bytes -= self._entries.popitem(last=False)[1].nbytes
         return factor
 
     def clear(self) -> None:
@@ -210,6 +221,7 @@ def _checked_factor(time_s: np.ndarray, values: np.ndarray) -> _NaturalQuintic:
 
 
 def _not_finite() -> InputError:
+    """The error for NaN or inf in a spline's times or values."""
     return InputError(
         "expected finite time and values for the spline; found NaN or inf; fix: fill "
         "missing samples"
