@@ -120,3 +120,40 @@ def test_p2_least_violation_targets_agree_with_bvls(case):
         ls = lsq_linear(a_matrix[t], b[t], bounds=(lo, hi), method="bvls", tol=1e-14)
         np.testing.assert_allclose(sol.target[t], a_matrix[t] @ ls.x, rtol=0, atol=1e-8)
         assert abs(sol.distance[t] - np.linalg.norm(b[t] - a_matrix[t] @ ls.x)) <= 1e-8
+
+
+def _support_violation(a_matrix, b, lo, hi):
+    """Largest ``|n . (b - c0)| - h(n)`` over the axes and every generator's normal (numpy).
+
+    An independent test of the zonotope ``{A a : lo <= a <= hi}``: ``c0`` its centre, ``h``
+    its support function about ``c0``; negative iff ``b`` is inside (strictly)."""
+    half = 0.5 * (hi - lo)
+    r = b - 0.5 * (lo + hi) * a_matrix.sum(axis=2)  # (n, 2)
+    worst = (np.abs(r) - half * np.abs(a_matrix).sum(axis=2)).max(axis=1)
+    norm = np.hypot(a_matrix[:, 0], a_matrix[:, 1])  # (n, m)
+    safe = np.where(norm > 0.0, norm, 1.0)
+    normal = np.stack([-a_matrix[:, 1] / safe, a_matrix[:, 0] / safe], axis=1)  # (n, 2, m)
+    across = np.abs(np.einsum("nkl,nkj->nlj", normal, a_matrix)).sum(axis=2)  # (n, m)
+    along = np.abs(np.einsum("nkl,nk->nl", normal, r)) - half * across
+    return np.maximum(worst, np.where(norm > 0.0, along, -np.inf).max(axis=1))
+
+
+@pytest.mark.parametrize("case", list(_cases()))
+def test_frames_the_fast_kernel_solves_are_inside_and_axis_outside_ones_are_faces(case):
+    a_matrix, b, lo, hi = _cases()[case]
+    a_matrix, b = np.ascontiguousarray(a_matrix), np.ascontiguousarray(b)
+    out = solver._batch(a_matrix, b, 2.0, lo, hi, np.zeros(2))
+    _kernels.solve_frames2(
+        out.a2, out.b2, lo, hi, solver._RTOL, solver._MAX_ITER, out.activation, out.reserve,
+        out.multiplier, out.target, out.distance, out.status, out.iterations,
+    )  # fmt: skip
+    solved = out.status == SolveStatus.NEWTON
+    assert (_support_violation(a_matrix[solved], b[solved], lo, hi) < 0.0).all()
+    # out of reach along an axis (an exact test in numpy): the face solution, no Newton
+    half = 0.5 * (hi - lo)
+    r = b - 0.5 * (lo + hi) * a_matrix.sum(axis=2)
+    axis_out = (np.abs(r) - half * np.abs(a_matrix).sum(axis=2)).max(axis=1) > 1e-9
+    assert (out.status[axis_out] == SolveStatus.FACE).all()
+    assert (out.iterations[axis_out] == 0).all()
+    if case.startswith("random"):  # not vacuous: both kinds of frame occur
+        assert solved.sum() >= 50 and axis_out.sum() >= 50
