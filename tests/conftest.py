@@ -7,6 +7,7 @@ there). They are read in place, never copied. A missing reference is a failure, 
 from __future__ import annotations
 
 import os
+from collections import OrderedDict
 from pathlib import Path
 
 import pytest
@@ -71,13 +72,13 @@ XDIST_SHARED_SCOPES = {
 # neither worker ends the run alone on one of them; xdist's own order (most tests first)
 # would put the one-test numba-cache subprocess last. The rest keep xdist's order.
 XDIST_LONGEST_FIRST = (
-    "tests/validation/test_static_optimization_opensim.py",  # ~12 s: nine OpenSim runs
     "tests/test_study_reproduce.py",  # ~14 s: reproductions with figures
-    "tests/hostile/test_outputs_numba_cache.py",  # ~9 s: one cold-compile subprocess
+    "tests/validation/test_static_optimization_opensim.py",  # ~12 s: nine OpenSim runs
     "tests/optimization/test_reference.py",  # ~11 s: per-frame scipy references
-    "tests/validation/test_arm26_geometry_opensim.py",  # ~7 s: OpenSim sampling
+    "tests/hostile/test_outputs_numba_cache.py",  # ~9 s: one cold-compile subprocess
     "tests/report",  # ~8 s: one reproduction with figures and a subprocess drawing again
     "alphatheta/tests/test_cli.py",  # ~8 s
+    "tests/validation/test_arm26_geometry_opensim.py",  # ~7 s: OpenSim sampling
     "alphatheta/tests/hostile/test_fuzz.py",  # ~6 s: hypothesis through the CLI
     "tests/uncertainty/test_cli_outputs.py",  # ~6 s
     "tests/optimization/test_assist.py",  # ~6 s
@@ -88,7 +89,10 @@ XDIST_LONGEST_FIRST = (
 def pytest_xdist_make_scheduler(config: pytest.Config, log: object) -> object | None:
     """loadscope, with the modules of :data:`XDIST_SHARED_SCOPES` as one scope each and
     the scopes of :data:`XDIST_LONGEST_FIRST` sent out first."""
-    from xdist.scheduler import LoadScopeScheduling
+    try:
+        from xdist.scheduler import LoadScopeScheduling
+    except ImportError:  # another xdist layout: its own scheduler
+        return None
 
     # the two methods overridden below are xdist's (3.x); without them, xdist's own order
     if config.getvalue("dist") != "loadscope" or not all(
@@ -106,7 +110,9 @@ def pytest_xdist_make_scheduler(config: pytest.Config, log: object) -> object | 
             return super()._split_scope(nodeid)
 
         def _assign_work_unit(self, node: object) -> None:
-            if not self.ordered:  # the queue is complete before the first unit goes out
+            # the queue is complete before the first unit goes out; it is xdist 3.x's
+            # OrderedDict (anything else keeps xdist's order)
+            if not self.ordered and isinstance(self.workqueue, OrderedDict):
                 self.ordered = True
                 for scope in reversed(XDIST_LONGEST_FIRST):
                     if scope in self.workqueue:

@@ -45,7 +45,8 @@ def cli_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
     # are part of the reproduction's answer (flagged, reported); only unconverged frames
     # exit 1. Pigeon's constants (paper-pigeon) held them.
     with contextlib.redirect_stderr(err):
-        assert main(["reproduce", "--out", str(out), "--quiet"]) == 0
+        code = main(["reproduce", "--out", str(out), "--quiet"])
+    assert code == 0, err.getvalue()
     return out, err.getvalue()
 
 

@@ -44,14 +44,14 @@ def pre_post(tmp_path, make_synthetic):
 
 @pytest.fixture(scope="module")
 def default_compare(tmp_path_factory, make_synthetic):
-    """One ``compare PRE POST --fs 128 --channels O1,O2`` run, shared by the tests that read
-    its output or need a previous output to replace (its figures make it the module's
-    costliest step): the output folder and what the command printed."""
+    """One ``compare PRE POST --fs 128`` run (every channel: O1 and O2), shared by the
+    tests that read its output or need a previous output to replace (its figures make it
+    the module's costliest step): the output folder and what the command printed."""
     root = tmp_path_factory.mktemp("default_compare")
     pre, post = _pre_post_files(root, make_synthetic)
     out = root / "cmp"
     printed = io.StringIO()
-    argv = ["compare", str(pre), str(post), "--fs", "128", "--channels", "O1,O2", "--out", str(out)]
+    argv = ["compare", str(pre), str(post), "--fs", "128", "--out", str(out)]
     with contextlib.redirect_stdout(printed):
         code = main(argv)
     assert code == 0
