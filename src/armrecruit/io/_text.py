@@ -159,7 +159,7 @@ def read_bytes_checked(path: Path, kind: str, max_bytes: int | None = None) -> b
             f"pass max_bytes= or set {MAX_INPUT_BYTES_ENV} to a larger limit (see {CONVENTIONS})",
         )
     try:  # os.read: the single read(2) of an unbuffered file object, without the object
-        descriptor = os.open(path, os.O_RDONLY)
+        descriptor = os.open(path, os.O_RDONLY | getattr(os, "O_BINARY", 0))  # no CRLF mapping
         try:
             head = os.read(descriptor, _SNIFF_BYTES)
             _refuse_binary(head, path, kind)

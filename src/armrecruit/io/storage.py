@@ -189,13 +189,10 @@ def _first_bad_row(lines: list[str], first_line: int, columns: list[str], path: 
     )
 
 
-def _refuse_unusual_characters(
-    lines: list[str], first_line: int, path: Path, joined: str | None = None
-) -> None:
+def _refuse_unusual_characters(lines: list[str], first_line: int, path: Path, joined: str) -> None:
     """Data rows hold tabs and printable ASCII only (a non-ASCII digit, a control
     character or a vertical tab is refused, naming its line); ``joined`` is
-    ``"".join(lines)`` when the caller has it."""
-    joined = "".join(lines) if joined is None else joined
+    ``"".join(lines)``."""
     # deleting the allowed bytes must leave nothing (C speed)
     if joined.isascii() and not joined.encode("ascii").translate(None, _PLAIN_BYTES):
         return

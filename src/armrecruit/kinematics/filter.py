@@ -92,7 +92,7 @@ def uniform_sample_rate_hz(time_s: np.ndarray) -> float:
             f"{time_s.shape}; fix: give a longer trajectory"
         )
     duration_s = float(time_s[-1] - time_s[0])
-    steps_s = time_s[1:] - time_s[:-1]  # np.diff(time_s)
+    steps_s = time_s[1:] - time_s[:-1]  # np.diff without its wrapper: the same values
     # the median step, so that one gap is reported as that gap, not as every other step
     median_dt_s = _median(steps_s)
     tolerance_s = UNIFORM_TOLERANCE * max(float(np.abs(time_s).max()), duration_s)
