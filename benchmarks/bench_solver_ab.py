@@ -8,8 +8,9 @@ process, alternating, on the same 10^6 frames of ``bench_solver.make_instances``
 ``REV``'s ``optimization/_kernels.py`` is written to a temporary folder and imported as a
 module of its own (numba compiles it there; the first run takes the compile time), then
 
-1. the answers are compared: every output of ``solve_frames2`` on every frame must be the
-   same bits (the comparison is printed);
+1. the answers are compared (first: a difference exits 1 before any timing): the statuses
+   of ``solve_frames2`` on every frame, and its other outputs on the frames it settles (it
+   leaves the rest unwritten for the general kernel), must be the same bits;
 2. ``solve_frames2`` alone, one thread, ``--pairs`` alternating calls of each: best and
    median milliseconds;
 3. ``solve_activations`` (the whole p = 2 solve, two threads), with the module's
@@ -30,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from armrecruit.optimization import _kernels, solve_activations, solver
+from armrecruit.optimization.status import KERNEL_PENDING
 from bench_solver import make_instances  # this folder is the script's sys.path[0]
 
 KERNEL = "src/armrecruit/optimization/_kernels.py"
@@ -71,8 +73,17 @@ def main(argv: list[str]) -> int:
         other = load_kernels(args.rev, Path(folder)).solve_frames2
         kernels = {args.rev: other, "this tree": this}
         outputs = {name: run_kernel(kernel, a_matrix, b)[1] for name, kernel in kernels.items()}
-        same = all(np.array_equal(x, y) for x, y in zip(*outputs.values(), strict=True))
-        print(f"solve_frames2 outputs on 10^6 frames bit for bit the same: {same}")
+        status = [out[solver._OUTPUTS.index("status")] for out in outputs.values()]
+        settled = (status[0] != KERNEL_PENDING) & (status[1] != KERNEL_PENDING)
+        same = np.array_equal(status[0], status[1]) and all(
+            np.array_equal(x[settled], y[settled]) for x, y in zip(*outputs.values(), strict=True)
+        )  # pending frames' outputs are left unwritten for the general kernel
+        print(
+            f"solve_frames2 outputs bit for bit the same on the {settled.sum():,} of 10^6 "
+            f"frames it settles (statuses on all): {same}"
+        )
+        if not same:
+            return 1
         alone: dict[str, list[float]] = {name: [] for name in kernels}
         whole: dict[str, list[float]] = {name: [] for name in kernels}
         try:

@@ -373,8 +373,8 @@ def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
     (:func:`_inside`'s test, on a lower bound of its Gram matrix that the last evaluation
     gives: see the code), so that the exact test and the face solve are not needed. A frame
     whose ``b`` lies outside along a coordinate axis (the first directions of
-    :func:`_violation`, in its arithmetic: most frames out of reach) returns at once, as
-    Newton cannot converge there (its ~10 steps and line searches cost ~2 us a frame).
+    :func:`_violation`, in its arithmetic: most frames out of reach) returns at once:
+    Newton cannot prove it inside (its ~10 steps and line searches cost ~2 us a frame).
     Every other frame (outside or near the boundary, rank-deficient, slow) takes the
     general path from the start. Writes ``a`` and ``nu`` (overwritten by the general path
     where not solved). Start point and 2x2 shift as in :func:`_newton`.
@@ -405,7 +405,7 @@ def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
         w1 += abs(a1) * half
     if s0 == 0.0 or s1 == 0.0 or hi == lo:  # a segment or a point: never proven inside
         return False, 0
-    if max(abs(r0) - w0, abs(r1) - w1) > 0.0:  # outside along an axis: Newton cannot converge
+    if max(abs(r0) - w0, abs(r1) - w1) > 0.0:  # outside along an axis: never proven inside
         return False, 0
     scale = max(abs(b0), abs(b1), s0 * hi, s1 * hi)
     tol = rtol * scale
