@@ -450,7 +450,8 @@ def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
             # _inside's proof without its pass over the muscles: its Gram matrix
             # G = sum s_i^2 A_i A_i^T has s_i = 0 for a muscle at a bound and s_i >= slack
             # for a free one, so G >= slack^2 sum_free A_i A_i^T = 2 slack^2 H (H of this
-            # evaluation), and _inside's test on that lower bound proves b inside
+            # evaluation), and _inside's test on that lower bound proves b inside (its last
+            # three lines, repeated: a shared inline helper compiled ~0.3 s slower, 7 cold runs)
             c = 2.0 * slack * slack
             margin = _INSIDE_RTOL * scale + 2.0 * tol
             g00 = c * h00
