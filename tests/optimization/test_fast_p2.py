@@ -122,14 +122,22 @@ def test_p2_least_violation_targets_agree_with_bvls(case):
         assert abs(sol.distance[t] - np.linalg.norm(b[t] - a_matrix[t] @ ls.x)) <= 1e-8
 
 
+def _axis_violation(a_matrix, b, lo, hi):
+    """Largest ``|r_k| - h_k`` over the two axes (numpy), and ``r = b - c0`` (n, 2).
+
+    ``c0`` is the centre of the zonotope ``{A a : lo <= a <= hi}``, ``h_k`` its half-width
+    along axis ``k``; positive: ``b`` is outside."""
+    r = b - 0.5 * (lo + hi) * a_matrix.sum(axis=2)
+    return (np.abs(r) - 0.5 * (hi - lo) * np.abs(a_matrix).sum(axis=2)).max(axis=1), r
+
+
 def _support_violation(a_matrix, b, lo, hi):
     """Largest ``|n . (b - c0)| - h(n)`` over the axes and every generator's normal (numpy).
 
     An independent test of the zonotope ``{A a : lo <= a <= hi}``: ``c0`` its centre, ``h``
     its support function about ``c0``; negative iff ``b`` is inside (strictly)."""
     half = 0.5 * (hi - lo)
-    r = b - 0.5 * (lo + hi) * a_matrix.sum(axis=2)  # (n, 2)
-    worst = (np.abs(r) - half * np.abs(a_matrix).sum(axis=2)).max(axis=1)
+    worst, r = _axis_violation(a_matrix, b, lo, hi)
     norm = np.hypot(a_matrix[:, 0], a_matrix[:, 1])  # (n, m)
     safe = np.where(norm > 0.0, norm, 1.0)
     normal = np.stack([-a_matrix[:, 1] / safe, a_matrix[:, 0] / safe], axis=1)  # (n, 2, m)
@@ -150,9 +158,7 @@ def test_frames_the_fast_kernel_solves_are_inside_and_axis_outside_ones_are_face
     solved = out.status == SolveStatus.NEWTON
     assert (_support_violation(a_matrix[solved], b[solved], lo, hi) < 0.0).all()
     # out of reach along an axis (an exact test in numpy): the face solution, no Newton
-    half = 0.5 * (hi - lo)
-    r = b - 0.5 * (lo + hi) * a_matrix.sum(axis=2)
-    axis_out = (np.abs(r) - half * np.abs(a_matrix).sum(axis=2)).max(axis=1) > 1e-9
+    axis_out = _axis_violation(a_matrix, b, lo, hi)[0] > 1e-9
     assert (out.status[axis_out] == SolveStatus.FACE).all()
     assert (out.iterations[axis_out] == 0).all()
     if case.startswith("random"):  # not vacuous: both kinds of frame occur
