@@ -70,12 +70,12 @@ XDIST_SHARED_SCOPES = {
 }
 # The longest scopes (CPU seconds measured in one run, rounded), handed out first so that
 # neither worker ends the run alone on one of them; xdist's own order (most tests first)
-# would put the one-test numba-cache subprocess last. The rest keep xdist's order.
+# would put the few-test numba-cache module last. The rest keep xdist's order.
 XDIST_LONGEST_FIRST = (
     "tests/test_study_reproduce.py",  # ~14 s: reproductions with figures
     "tests/validation/test_static_optimization_opensim.py",  # ~12 s: nine OpenSim runs
     "tests/optimization/test_reference.py",  # ~11 s: per-frame scipy references
-    "tests/hostile/test_outputs_numba_cache.py",  # ~9 s: one cold-compile subprocess
+    "tests/hostile/test_outputs_numba_cache.py",  # ~5 s: two subprocesses without a cache
     "tests/report",  # ~8 s: one reproduction with figures and a subprocess drawing again
     "alphatheta/tests/test_cli.py",  # ~8 s
     "tests/validation/test_arm26_geometry_opensim.py",  # ~7 s: OpenSim sampling

@@ -13,7 +13,8 @@ oldest sample first (``W`` rows); Kalman, ``(q, qd, qdd)`` (3 rows).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from armrecruit._numba_cache import njit  # cache=True falls back to no cache (C6)
 
 __all__ = ["causal_frames", "causal_step", "state_rows"]
 

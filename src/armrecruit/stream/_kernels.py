@@ -31,10 +31,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from numba import njit
-
 import armrecruit.kinematics._causal_kernels as _causal_module
 import armrecruit.optimization._kernels as _solver_module
+from armrecruit._numba_cache import njit  # cache=True falls back to no cache (C6)
 from armrecruit.kinematics._causal_kernels import causal_step
 from armrecruit.optimization.status import SolveStatus
 from armrecruit.stream._solver import solve_frames

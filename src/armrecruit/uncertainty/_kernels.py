@@ -12,7 +12,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from armrecruit._numba_cache import njit  # cache=True falls back to no cache (C6)
 
 __all__ = ["holdable_frames"]
 
