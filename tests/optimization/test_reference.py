@@ -1,19 +1,20 @@
 """Cross-checks against independent library solvers (scipy SLSQP, HiGHS linprog, BVLS).
 
 Tolerances: activations agree to 1e-6 (SLSQP run with ftol 1e-14 reaches ~1e-8 on these
-7-variable problems); feasibility is compared away from a 1e-3 N m band around the
-boundary, far above both HiGHS's 1e-7 primal tolerance and our 1e-6 N m, so a flag there
-is decided by the geometry, not by a tolerance.
+7-variable problems); the distance to the achievable set is bracketed by HiGHS's L1
+distance, to HiGHS's 1e-7 primal tolerance, and feasibility flags agree where that
+tolerance cannot decide them.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy import sparse
 from scipy.optimize import linprog, lsq_linear, minimize
 
 from armrecruit.optimization.solver import solve_activations
 
-from ._instances import feasible_problem, random_problem
+from ._instances import feasible_problem, near_boundary_problem, random_problem
 
 ACT_TOL = 1e-6
 
@@ -96,52 +97,69 @@ def test_infeasible_least_violation_matches_bvls_and_slsqp():
     sol = solve_activations(a_matrix, b)
     infeasible = np.flatnonzero(~sol.feasible)
     assert len(infeasible) > 500
+    nearest = {}
     for t in infeasible:
         ls = lsq_linear(a_matrix[t], b[t], bounds=(0.0, 1.0), method="bvls", tol=1e-14)
-        nearest = a_matrix[t] @ ls.x  # unique: projection on a convex set
-        np.testing.assert_allclose(sol.target[t], nearest, rtol=0, atol=1e-8)
+        nearest[t] = a_matrix[t] @ ls.x  # unique: projection on a convex set
+        np.testing.assert_allclose(sol.target[t], nearest[t], rtol=0, atol=1e-8)
         np.testing.assert_allclose(
-            sol.distance[t], np.linalg.norm(b[t] - nearest), rtol=1e-9, atol=1e-9
+            sol.distance[t], np.linalg.norm(b[t] - nearest[t]), rtol=1e-9, atol=1e-9
         )
     # least cost among the activations reaching that moment: SLSQP on the reference target
     gave_up = 0
     for t in infeasible[:300]:
-        ls = lsq_linear(a_matrix[t], b[t], bounds=(0.0, 1.0), method="bvls", tol=1e-14)
-        x, ok = _slsqp(a_matrix[t], a_matrix[t] @ ls.x, 2.0)
-        gave_up += _check_against(
-            x, ok, sol.activation[t], a_matrix[t], a_matrix[t] @ ls.x, 2.0, None
-        )
+        x, ok = _slsqp(a_matrix[t], nearest[t], 2.0)
+        gave_up += _check_against(x, ok, sol.activation[t], a_matrix[t], nearest[t], 2.0, None)
     assert gave_up <= 30
 
 
-def test_feasibility_flags_match_linprog():
-    a_matrix, b = random_problem(106, 3000)
+def _least_l1_violation(a_matrix, b):
+    """``min_{0 <= a <= 1} |b_t - A_t a|_1`` of every frame, from one HiGHS LP.
+
+    The frames' problems ``min 1 . (s+ + s-)  s.t.  A_t a_t + s+ - s- = b_t, 0 <= a <= 1,
+    s >= 0`` share no variable, so their sum, one block-diagonal LP, is minimized exactly
+    when each is: one call instead of one per frame (0.26 s against 9.3 s for 3,000 frames).
+    """
+    n, k, m = a_matrix.shape
+    nv = m + 2 * k  # a, s+, s- of one frame
+    row = np.arange(n * k)
+    frame, coord = row // k, row % k
+    a_cols = (frame[:, None] * nv + np.arange(m)).ravel()
+    matrix = sparse.csr_array(
+        (
+            np.r_[a_matrix.reshape(n * k, m).ravel(), np.ones(n * k), -np.ones(n * k)],
+            (np.r_[np.repeat(row, m), row, row], np.r_[a_cols, frame * nv + m + coord,
+                                                       frame * nv + m + k + coord]),
+        ),
+        shape=(n * k, n * nv),
+    )  # fmt: skip
+    upper = np.tile(np.r_[np.ones(m), np.full(2 * k, np.inf)], n)
+    res = linprog(
+        np.tile(np.r_[np.zeros(m), np.ones(2 * k)], n), A_eq=matrix, b_eq=b.ravel(),
+        bounds=np.c_[np.zeros(n * nv), upper], method="highs",
+    )  # fmt: skip
+    assert res.status == 0, res.message
+    return res.x.reshape(n, nv)[:, m:].sum(axis=1)
+
+
+def test_distances_and_feasibility_flags_match_linprog():
+    # about half out of reach, and targets 1e-7-1e-3 N m inside a vertex
+    a_out, b_out = random_problem(106, 3000)
+    a_near, b_near = near_boundary_problem(108, 500)
+    a_matrix, b = np.concatenate([a_out, a_near]), np.concatenate([b_out, b_near])
     sol = solve_activations(a_matrix, b)
-    # signed distance band: frames projected by < 1e-3 N m or inside by < 1e-3 N m are
-    # skipped; inside margins come from the L-inf LP  min s : |A a - b'| <= s  not needed
-    # because an inside frame has distance 0 and is checked whenever it is LP-feasible
-    checked = 0
-    for t in range(len(b)):
-        if 0.0 < sol.distance[t] < 1e-3:
-            continue
-        res = linprog(
-            np.zeros(7), A_eq=a_matrix[t], b_eq=b[t], bounds=[(0.0, 1.0)] * 7, method="highs"
-        )
-        assert res.status in (0, 2)
-        if sol.feasible[t] and res.status == 2:
-            # an LP-infeasible frame we call feasible must sit within 1e-3 of the boundary
-            shrunk = linprog(
-                np.zeros(7),
-                A_eq=a_matrix[t],
-                b_eq=b[t],
-                bounds=[(-1e-3 / 30.0, 1.0 + 1e-3 / 30.0)] * 7,
-                method="highs",
-            )
-            assert shrunk.status == 0
-            continue
-        assert sol.feasible[t] == (res.status == 0), t
-        checked += 1
-    assert checked > 2500
+    l1 = _least_l1_violation(a_matrix, b)
+    # |v|_2 <= |v|_1 <= sqrt(2) |v|_2 in the plane, at each norm's nearest point, so the L1
+    # distance brackets ours, to HiGHS's tolerance: 1e-7 on each bound and row, i.e. up to
+    # 1e-7 (sum |A| + 2) N m on the moments (<= 6e-5 N m here)
+    slack = 1e-7 * (np.abs(a_matrix).sum(axis=(1, 2)) + 2.0)
+    assert (l1 >= sol.distance - slack).all()
+    assert (l1 <= np.sqrt(2.0) * sol.distance + slack).all()
+    # so the flags agree outside HiGHS's tolerance: every frame we place inside (distance
+    # 0) is LP-feasible, every one we place >= 1e-3 N m out is LP-infeasible
+    assert (sol.distance == 0.0).sum() > 1500
+    assert (sol.distance >= 1e-3).sum() > 1000
+    assert sol.feasible[3000:].all()
 
 
 def test_boundary_feasibility_is_exact_on_vertices():
