@@ -112,7 +112,11 @@ def test_wrapping_muscles_moment_arm_differs_from_length_gradient(fresh_poses) -
 
 @pytest.fixture(scope="module")
 def coarse_fit(arm26_osim: Path, tmp_path_factory: pytest.TempPathFactory):
-    """One coarse end-to-end fit (10 deg nodes, 0.2 deg scan), with the progress bar on."""
+    """One coarse end-to-end fit (10 deg nodes, 0.5 deg scan), with the progress bar on.
+
+    The 0.5 deg scan (0.2 deg took 6.2 s against 4.1 s) gives the same residuals of the
+    four muscles below and forces within 2e-6 N of it on the tutorial motion.
+    """
     folder = tmp_path_factory.mktemp("coarse")
     capture = io.StringIO()
     with contextlib.redirect_stderr(capture):
@@ -120,7 +124,7 @@ def coarse_fit(arm26_osim: Path, tmp_path_factory: pytest.TempPathFactory):
             arm26_osim,
             out_path=folder / "fits" / "coarse.npz",
             grid=(28, 14),
-            scan_step_rad=math.radians(0.2),
+            scan_step_rad=math.radians(0.5),
             n_holdout=100,
             progress=True,
         )
