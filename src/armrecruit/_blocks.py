@@ -46,9 +46,11 @@ def run_in_frame_blocks(
     :func:`frame_workers` ``(n, min_frames)`` threads (the calling thread among them).
 
     One thread: a single call ``run(slice(0, n))``. Otherwise the blocks (one per thread,
-    or up to ``blocks_per_worker`` per thread, each of at least ``min_frames`` frames) are
-    taken in turn from a queue, so that a thread the OS holds back (a busy machine) leaves
-    its share to the others instead of making them wait at the end. Returns when all are
+    or up to ``blocks_per_worker`` per thread, each of at least ``min_frames`` frames; the
+    same number for every thread, so that equal threads finish together: 100,000 frames in
+    five blocks of 20,000 left one of two threads a third block, 20 % longer) are taken in
+    turn from a queue, so that a thread the OS holds back (a busy machine) leaves its share
+    to the others instead of making them wait at the end. Returns when all are
     done; the first error of any block is raised after every thread has stopped (no block
     is started after an error).
     """
@@ -57,7 +59,7 @@ def run_in_frame_blocks(
         run(slice(0, n))
         return
     smallest = PARALLEL_MIN_FRAMES if min_frames is None else min_frames
-    count = max(workers, min(blocks_per_worker * workers, n // smallest))
+    count = workers * max(1, min(blocks_per_worker, n // (smallest * workers)))
     edges = np.linspace(0, n, count + 1).astype(int)
     blocks = iter([slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(edges)])
     lock = threading.Lock()

@@ -80,3 +80,18 @@ def test_queued_blocks_cover_every_frame_once_and_stop_at_an_error(
     with pytest.raises(ValueError, match="block failed"):
         _blocks.run_in_frame_blocks(fail_first, seen.size, min_frames=1000, blocks_per_worker=8)
     assert len(started) < 32
+
+
+@pytest.mark.parametrize(
+    ("n", "count"),
+    [(4_500, 4), (7_999, 4), (8_000, 8), (11_000, 8), (40_000, 32), (1_000_000, 32)],
+)
+def test_every_thread_gets_as_many_queued_blocks(four_blocks: None, n: int, count: int) -> None:
+    """Equal threads finish together: the number of blocks is a multiple of the threads
+    (4 here), each block at least min_frames long (at most 8 per thread), sizes within a
+    frame of each other."""
+    calls: list[slice] = []
+    _blocks.run_in_frame_blocks(calls.append, n, min_frames=1000, blocks_per_worker=8)
+    sizes = sorted(rows.stop - rows.start for rows in calls)
+    assert len(sizes) == count and sum(sizes) == n
+    assert sizes[0] >= 1000 and sizes[-1] - sizes[0] <= 1
