@@ -130,6 +130,17 @@ def test_m2_a_huge_bad_cell_is_quoted_short(tmp_path: Path) -> None:
         assert len(str(excinfo.value)) < 300, (name, len(str(excinfo.value)))
 
 
+def test_m2_a_million_digit_bad_cell_is_named_at_once(tmp_path: Path) -> None:
+    """The cell check splits a run of digits one way only: the earlier pattern (digits, an
+    optional point, digits) tried every split before failing, 3.7 s for 10,000 digits and
+    growing with the square (hours for this file); now the file is refused in linear time."""
+    path = tmp_path / "m.mot"
+    path.write_text(f"{HEAD}time\ta\n0\t1\n0.1\t{'9' * 1_000_000}x\n")
+    with pytest.raises(InputError, match="line 7, column 2") as excinfo:
+        read_trajectory(path)
+    assert len(str(excinfo.value)) < 300
+
+
 def test_m3_messages_show_plain_numbers(tmp_path: Path) -> None:
     path = tmp_path / "m.csv"
     path.write_text("time,a_deg\n0.25,1\n0.25,2\n")

@@ -50,8 +50,10 @@ _FIELD = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_.\-]*)\s*=(.*)$")
 _YES_NO = {"yes": True, "true": True, "no": False, "false": False}
 # The bytes of a data block: tab, line ends and printable ASCII (space to '~').
 _PLAIN_BYTES = b"\t\r\n" + bytes(range(0x20, 0x7F))
-# A number as np.loadtxt reads it (for the message naming a bad cell only).
-_NUMBER = re.compile(r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|inf(?:inity)?|nan)", re.I)
+# A number as np.loadtxt reads it (for the message naming a bad cell only). One way to
+# split a run of digits: "\d+\.?\d*" let the regex engine try every split of a long run
+# before failing (10,000 digits and a letter took 3.7 s, growing with the square).
+_NUMBER = re.compile(r"[+-]?(?:(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?|inf(?:inity)?|nan)", re.I)
 
 
 @dataclass(frozen=True)
