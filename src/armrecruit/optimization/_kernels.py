@@ -14,12 +14,7 @@ no ``parallel=True`` (it took ~4 s more to compile; large batches are split over
 by the caller instead, :func:`solve_frames` releasing the GIL), one signature each, and no
 Python wrappers for the internal helpers (``no_cpython_wrapper``): only
 :func:`solve_frames` is called from Python. Every extra compiled helper costs ~0.15 s of
-that first run, so helpers exist only where a routine would pass 60 lines. For the same
-reason the kernels mostly compare instead of calling the builtins ``max`` and ``min``:
-numba compiles an overload of each for every arity and type it meets (~50 ms each; five of
-the six there were are gone). Each comparison keeps the builtin's choice (``max(x, y)`` is
-``y if y > x else x``). The p = 2 loop keeps its three-way ``min``: the same choice written
-as comparisons ran that loop ~7 % slower.
+that first run, so helpers exist only where a routine would pass 60 lines.
 
 Notation (one frame): ``A`` (2, m) maps activations to joint moments, ``b`` (2,) is the
 moment target, ``f(a) = a**p`` the cost, ``[lo, hi]`` the activation box, ``T`` the reserve
@@ -105,7 +100,7 @@ def _w_cap(p, hi):
     just leaving zero would then freeze its direction of the Newton step. Capping the weight
     at its value at ``a = 1e-3 hi`` lets the step move it (the line search keeps the ascent).
     """
-    a_ref = _A_REF * (1e-300 if hi < 1e-300 else hi)  # max(hi, 1e-300)
+    a_ref = _A_REF * max(hi, 1e-300)
     return a_ref / ((p - 1.0) * p * a_ref ** (p - 1.0))
 
 
@@ -132,15 +127,6 @@ def _dcost(x, p):
     if p == 1.5:
         return 1.5 * math.sqrt(x)
     return p * x ** (p - 1.0)
-
-
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-def _scale(b0, b1, s0, s1, hi):
-    """``max(|b0|, |b1|, s0 hi, s1 hi)``: the size the Newton tolerance is relative to."""
-    scale = abs(b0)
-    scale = abs(b1) if abs(b1) > scale else scale
-    scale = s0 * hi if s0 * hi > scale else scale
-    return s1 * hi if s1 * hi > scale else scale
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
@@ -357,8 +343,9 @@ def _newton_first(A, t, b0, b1, p, lo, hi, tol, scale, max_iter, nu_out, a_out, 
     deterministic, so a converged try is what the full run gives). ``outside`` frames are
     left to the face solve, which overwrites ``a`` and ``nu``.
     """
-    first = _FIRST_ITER if max_iter > _FIRST_ITER else max_iter  # min(max_iter, _FIRST_ITER)
-    outcome, iters = _newton(A, t, b0, b1, p, lo, hi, 0.0, 0.0, tol, first, nu_out)
+    outcome, iters = _newton(
+        A, t, b0, b1, p, lo, hi, 0.0, 0.0, tol, min(max_iter, _FIRST_ITER), nu_out
+    )
     if outcome == 0:
         _primal(A, t, p, lo, hi, 0.0, 0.0, nu_out, a_out, u_out)
         if _inside(A, t, lo, hi, _INSIDE_RTOL * scale + 2.0 * tol, a_out):
@@ -418,9 +405,9 @@ def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
         w1 += abs(a1) * half
     if s0 == 0.0 or s1 == 0.0 or hi == lo:  # a segment or a point: never proven inside
         return False, 0
-    if (abs(r0) - w0 > 0.0) | (abs(r1) - w1 > 0.0):  # outside along an axis: never proven inside
+    if max(abs(r0) - w0, abs(r1) - w1) > 0.0:  # outside along an axis: never proven inside
         return False, 0
-    scale = _scale(b0, b1, s0, s1, hi)
+    scale = max(abs(b0), abs(b1), s0 * hi, s1 * hi)
     tol = rtol * scale
     reg_abs = _REG_ABS * 0.5 * (f00 + f11) + 1e-300
     shift = 1e-12 * (f00 + f11) + 1e-300
@@ -435,7 +422,7 @@ def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
     d1 = 0.0
     slope = 0.0  # d . grad D at the previous point; 0 = no step to check
     it = 0
-    limit = _FIRST_ITER if max_iter > _FIRST_ITER else max_iter
+    limit = min(max_iter, _FIRST_ITER)
     while True:
         g0 = b0
         g1 = b1
@@ -520,7 +507,7 @@ def _inside(A, t, lo, hi, margin, a_out):
     g11 = 0.0
     for i in range(m):
         a = a_out[t, i]
-        s = a - lo if a - lo < hi - a else hi - a  # min(a - lo, hi - a)
+        s = min(a - lo, hi - a)
         x0 = s * A[t, 0, i]
         x1 = s * A[t, 1, i]
         g00 += x0 * x0
@@ -569,9 +556,7 @@ def _violation(A, t, b0, b1, lo, hi):
     for i in range(m):
         s0 += abs(A[t, 0, i]) * half
         s1 += abs(A[t, 1, i]) * half
-    v0 = abs(r0) - s0
-    v1 = abs(r1) - s1
-    worst = v1 if v1 > v0 else v0
+    worst = max(abs(r0) - s0, abs(r1) - s1)
     for i in range(m):
         if worst > 0.0:
             return worst
@@ -586,8 +571,7 @@ def _violation(A, t, b0, b1, lo, hi):
             se += abs(ex * A[t, 0, j] + ey * A[t, 1, j])
         vn = abs(-ey * r0 + ex * r1) - sn * half
         ve = abs(ex * r0 + ey * r1) - se * half
-        worst = vn if vn > worst else worst
-        worst = ve if ve > worst else worst
+        worst = max(worst, vn, ve)
     return worst
 
 
@@ -689,17 +673,16 @@ def _face_solve(A, t, x0, x1, edge, sgn, p, lo, hi, rtol, a_out, nu_out):
                 hmin += lam * hi
                 hmax += lam * lo
             if lam != 0.0:
-                lam_min = abs(lam) if abs(lam) < lam_min else lam_min
+                lam_min = min(lam_min, abs(lam))
         else:
             a = hi if dn > 0.0 else lo
             a_out[t, j] = a
             beta -= lam * a
-        scale = abs(lam) * hi if abs(lam) * hi > scale else scale
+        scale = max(scale, abs(lam) * hi)
     beta = hmin if beta < hmin else (hmax if beta > hmax else beta)
     eta = 0.0
     if lam_min < np.inf:
-        tol = rtol * (1e-300 if scale < 1e-300 else scale)
-        eta = _face_eta(A, t, ex, ey, nx, ny, beta, p, lo, hi, tol, lam_min)
+        eta = _face_eta(A, t, ex, ey, nx, ny, beta, p, lo, hi, rtol * max(scale, 1e-300), lam_min)
     # write the parallel group and the multiplier along n
     tn = 0.0
     need_scale = 0.0
@@ -714,9 +697,8 @@ def _face_solve(A, t, x0, x1, edge, sgn, p, lo, hi, rtol, a_out, nu_out):
             dn = nx * ax + ny * ay
             bound_slope = _dcost(a_out[t, j], p)
             need = (bound_slope - eta * lam) / dn
-            tn = need if need > tn else tn
-            size = (bound_slope + abs(eta * lam)) / abs(dn)
-            need_scale = size if size > need_scale else need_scale
+            tn = max(tn, need)
+            need_scale = max(need_scale, (bound_slope + abs(eta * lam)) / abs(dn))
     # margin well above rounding, so that every c_l lies strictly past its bound's slope
     tn = tn + 1e-8 * need_scale
     nu_out[t, 0] = tn * nx + eta * ex
@@ -755,7 +737,7 @@ def _face_eta(A, t, ex, ey, nx, ny, beta, p, lo, hi, tol, lam_min):
             eta_lo = eta
         else:
             eta_hi = eta
-        if eta_hi - eta_lo <= 1e-15 * (abs(eta_hi) if abs(eta_hi) > abs(eta_lo) else abs(eta_lo)):
+        if eta_hi - eta_lo <= 1e-15 * max(abs(eta_lo), abs(eta_hi)):
             break
         nxt = eta + r / dh if dh > 0.0 else 0.5 * (eta_lo + eta_hi)
         if not (eta_lo < nxt < eta_hi):
@@ -817,7 +799,7 @@ def solve_frames(
         for i in range(m):
             s0 += abs(A[t, 0, i])
             s1 += abs(A[t, 1, i])
-        scale = _scale(b0, b1, s0, s1, hi)
+        scale = max(abs(b0), abs(b1), s0 * hi, s1 * hi)
         if scale == 0.0:
             scale = 1.0
         tol = rtol * scale
