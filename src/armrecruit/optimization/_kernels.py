@@ -130,6 +130,34 @@ def _dcost(x, p):
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def _evaluate2(A, t, b0, b1, nu0, nu1, p, inv_pm1, lo, hi, gain0, gain1, w_nominal):
+    """:func:`_evaluate`'s muscle terms at p = 2 (``p``, ``inv_pm1``, the gains and
+    ``w_nominal`` are unused: the signature is :func:`_evaluate`'s, so that one line search
+    serves both, see :func:`_line_search_on`)."""
+    m = A.shape[2]
+    g0 = b0
+    g1 = b1
+    h00 = 0.0
+    h01 = 0.0
+    h11 = 0.0
+    # phi(c) = c / 2 and w = 1/2 on the free set; lo >= 0, so clipping c / 2 itself gives
+    # clip(phi(c)). Selects, not branches: which muscles are free is data-dependent, and
+    # mispredicted branches cost a good part of this loop.
+    for i in range(m):
+        a0 = A[t, 0, i]
+        a1 = A[t, 1, i]
+        x = 0.5 * (a0 * nu0 + a1 * nu1)
+        a = lo if x < lo else (hi if x > hi else x)
+        w = 0.5 if (x > lo) & (x < hi) else 0.0
+        g0 -= a0 * a
+        g1 -= a1 * a
+        h00 += w * a0 * a0
+        h01 += w * a0 * a1
+        h11 += w * a1 * a1
+    return g0, g1, h00, h01, h11
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _evaluate(A, t, b0, b1, nu0, nu1, p, inv_pm1, lo, hi, gain0, gain1, w_nominal):
     """Dual gradient and negated generalized Hessian at ``nu`` for frame ``t``."""
     m = A.shape[2]
@@ -139,20 +167,9 @@ def _evaluate(A, t, b0, b1, nu0, nu1, p, inv_pm1, lo, hi, gain0, gain1, w_nomina
     h01 = 0.0
     h11 = 0.0
     if p == 2.0:
-        # phi(c) = c / 2 and w = 1/2 on the free set; lo >= 0, so clipping c / 2 itself
-        # gives clip(phi(c)). Selects, not branches: which muscles are free is data-
-        # dependent, and mispredicted branches cost a good part of this loop.
-        for i in range(m):
-            a0 = A[t, 0, i]
-            a1 = A[t, 1, i]
-            x = 0.5 * (a0 * nu0 + a1 * nu1)
-            a = lo if x < lo else (hi if x > hi else x)
-            w = 0.5 if (x > lo) & (x < hi) else 0.0
-            g0 -= a0 * a
-            g1 -= a1 * a
-            h00 += w * a0 * a0
-            h01 += w * a0 * a1
-            h11 += w * a1 * a1
+        g0, g1, h00, h01, h11 = _evaluate2(
+            A, t, b0, b1, nu0, nu1, p, inv_pm1, lo, hi, gain0, gain1, w_nominal
+        )
     else:
         for i in range(m):
             a0 = A[t, 0, i]
@@ -187,62 +204,78 @@ def _reserve(s, p, inv_pm1, w_nominal):
     return u, w
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-def _line_search(A, t, b0, b1, nu0, nu1, d0, d1, slope, p, lo, hi, gain0, gain1, tol):
-    """Step along ``d`` from ``nu``: ``(state, nu0', nu1', g0, g1, h00, h01, h11)``.
+def _line_search_on(evaluate):
+    """The dual line search on ``evaluate`` (:func:`_evaluate` or :func:`_evaluate2`).
 
-    On ``phi(s) = D(nu + s d)``, ``phi' = d . grad D`` is exact (no cancellation, unlike
-    differences of D) and nonincreasing (D concave). Accept ``s`` once ``|phi'(s)| <=
-    _CURVATURE phi'(0)`` (strong Wolfe); the Newton step ``s = 1`` passes near the solution.
-    Otherwise bracket the root of ``phi'`` by doubling and close in by Illinois regula
-    falsi: a rank-deficient free set gives huge steps along the null direction, which
-    regula falsi brings back in a few evaluations. ``state``: 0 accepted, 1 the bracket
-    collapsed at a kink of ``phi'`` (its left end, returned, still raised D), 2 no ascent
-    (stop).
+    One source, compiled once per evaluation: the p = 2 fast path searches on
+    :func:`_evaluate2` and so compiles without the general exponent's code (the first run's
+    compile counts 17.1e9 instead of 19.0e9 instructions, ``bench_compile_count.py``). The
+    evaluation is a closure variable, not an argument: numba cannot cache a kernel that
+    passes a compiled function as an argument (its address becomes a dynamic global).
     """
-    inv_pm1 = 1.0 / (p - 1.0)
-    w_nominal = 0.5 if p == 2.0 else _w_cap(p, hi)
-    s_lo = 0.0
-    f_lo = slope
-    s_hi = np.inf
-    f_hi = 0.0
-    side = 0
-    step = 1.0
-    for _ in range(_MAX_LINE_STEPS):
-        t0 = nu0 + step * d0
-        t1 = nu1 + step * d1
-        g0, g1, h00, h01, h11 = _evaluate(
+
+    @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+    def line_search(
+        A, t, b0, b1, nu0, nu1, d0, d1, slope, p, inv_pm1, lo, hi, gain0, gain1, w_nominal, tol
+    ):
+        """Step along ``d`` from ``nu``: ``(state, nu0', nu1', g0, g1, h00, h01, h11)``.
+
+        On ``phi(s) = D(nu + s d)``, ``phi' = d . grad D`` is exact (no cancellation, unlike
+        differences of D) and nonincreasing (D concave). Accept ``s`` once ``|phi'(s)| <=
+        _CURVATURE phi'(0)`` (strong Wolfe); the Newton step ``s = 1`` passes near the solution.
+        Otherwise bracket the root of ``phi'`` by doubling and close in by Illinois regula
+        falsi: a rank-deficient free set gives huge steps along the null direction, which
+        regula falsi brings back in a few evaluations. ``state``: 0 accepted, 1 the bracket
+        collapsed at a kink of ``phi'`` (its left end, returned, still raised D), 2 no ascent
+        (stop).
+        """
+        s_lo = 0.0
+        f_lo = slope
+        s_hi = np.inf
+        f_hi = 0.0
+        side = 0
+        step = 1.0
+        for _ in range(_MAX_LINE_STEPS):
+            t0 = nu0 + step * d0
+            t1 = nu1 + step * d1
+            g0, g1, h00, h01, h11 = evaluate(
+                A, t, b0, b1, t0, t1, p, inv_pm1, lo, hi, gain0, gain1, w_nominal
+            )
+            fp = d0 * g0 + d1 * g1
+            if abs(fp) <= _CURVATURE * slope or (abs(g0) <= tol and abs(g1) <= tol):
+                return 0, t0, t1, g0, g1, h00, h01, h11
+            if fp > 0.0:
+                s_lo, f_lo = step, fp
+                if side == 1:
+                    f_hi *= 0.5
+                side = 1
+            else:
+                s_hi, f_hi = step, fp
+                if side == -1:
+                    f_lo *= 0.5
+                side = -1
+            if s_hi == np.inf:
+                step = 2.0 * step
+            else:
+                step = s_lo + (s_hi - s_lo) * (f_lo / (f_lo - f_hi))
+                if not (s_lo < step < s_hi):
+                    step = 0.5 * (s_lo + s_hi)
+            if s_hi - s_lo <= 1e-14 * s_hi:
+                break
+        if s_lo <= 0.0:
+            return 2, nu0, nu1, 0.0, 0.0, 0.0, 0.0, 0.0
+        t0 = nu0 + s_lo * d0
+        t1 = nu1 + s_lo * d1
+        g0, g1, h00, h01, h11 = evaluate(
             A, t, b0, b1, t0, t1, p, inv_pm1, lo, hi, gain0, gain1, w_nominal
         )
-        fp = d0 * g0 + d1 * g1
-        if abs(fp) <= _CURVATURE * slope or (abs(g0) <= tol and abs(g1) <= tol):
-            return 0, t0, t1, g0, g1, h00, h01, h11
-        if fp > 0.0:
-            s_lo, f_lo = step, fp
-            if side == 1:
-                f_hi *= 0.5
-            side = 1
-        else:
-            s_hi, f_hi = step, fp
-            if side == -1:
-                f_lo *= 0.5
-            side = -1
-        if s_hi == np.inf:
-            step = 2.0 * step
-        else:
-            step = s_lo + (s_hi - s_lo) * (f_lo / (f_lo - f_hi))
-            if not (s_lo < step < s_hi):
-                step = 0.5 * (s_lo + s_hi)
-        if s_hi - s_lo <= 1e-14 * s_hi:
-            break
-    if s_lo <= 0.0:
-        return 2, nu0, nu1, 0.0, 0.0, 0.0, 0.0, 0.0
-    t0 = nu0 + s_lo * d0
-    t1 = nu1 + s_lo * d1
-    g0, g1, h00, h01, h11 = _evaluate(
-        A, t, b0, b1, t0, t1, p, inv_pm1, lo, hi, gain0, gain1, w_nominal
-    )
-    return 1, t0, t1, g0, g1, h00, h01, h11
+        return 1, t0, t1, g0, g1, h00, h01, h11
+
+    return line_search
+
+
+_line_search = _line_search_on(_evaluate)
+_line_search2 = _line_search_on(_evaluate2)
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
@@ -295,8 +328,9 @@ def _newton(A, t, b0, b1, p, lo, hi, gain0, gain1, tol, max_iter, nu_out):
         d0 = (m11 * g0 - h01 * g1) / det
         d1 = (m00 * g1 - h01 * g0) / det
         state, t0, t1, g0_t, g1_t, h00_t, h01_t, h11_t = _line_search(
-            A, t, b0, b1, nu0, nu1, d0, d1, g0 * d0 + g1 * d1, p, lo, hi, gain0, gain1, tol
-        )
+            A, t, b0, b1, nu0, nu1, d0, d1, g0 * d0 + g1 * d1, p, inv_pm1, lo, hi, gain0, gain1,
+            w_nominal, tol,
+        )  # fmt: skip
         if state == 2:
             break
         nu0, nu1 = t0, t1
@@ -464,8 +498,8 @@ def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
             # the full step is not _line_search's first (strong Wolfe) choice: a free set
             # far from the last, or rank deficient. That search from the previous point,
             # then evaluate where it ends: the iterates stay _newton's.
-            state, nu0, nu1, g0, g1, h00, h01, h11 = _line_search(
-                A, t, b0, b1, prev0, prev1, d0, d1, slope, 2.0, lo, hi, 0.0, 0.0, tol
+            state, nu0, nu1, g0, g1, h00, h01, h11 = _line_search2(
+                A, t, b0, b1, prev0, prev1, d0, d1, slope, 2.0, 1.0, lo, hi, 0.0, 0.0, 0.5, tol
             )
             if state == 2:
                 return False, it
