@@ -178,18 +178,13 @@ def _evaluate2(A, t, b0, b1, nu0, nu1, p, inv_pm1, lo, hi, gain0, gain1, w_nomin
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _evaluate(A, t, b0, b1, nu0, nu1, p, inv_pm1, lo, hi, gain0, gain1, w_nominal):
     """Dual gradient and negated generalized Hessian at ``nu`` for frame ``t``."""
-    m = A.shape[2]
-    g0 = b0
-    g1 = b1
-    h00 = 0.0
-    h01 = 0.0
-    h11 = 0.0
     if p == 2.0:
         g0, g1, h00, h01, h11 = _evaluate2(
             A, t, b0, b1, nu0, nu1, p, inv_pm1, lo, hi, gain0, gain1, w_nominal
         )
     else:
-        for i in range(m):
+        g0, g1, h00, h01, h11 = b0, b1, 0.0, 0.0, 0.0
+        for i in range(A.shape[2]):
             a0 = A[t, 0, i]
             a1 = A[t, 1, i]
             c = a0 * nu0 + a1 * nu1
