@@ -14,7 +14,12 @@ no ``parallel=True`` (it took ~4 s more to compile; large batches are split over
 by the caller instead, :func:`solve_frames` releasing the GIL), one signature each, and no
 Python wrappers for the internal helpers (``no_cpython_wrapper``): only
 :func:`solve_frames` is called from Python. Every extra compiled helper costs ~0.15 s of
-that first run, so helpers exist only where a routine would pass 60 lines.
+that first run, so helpers exist only where a routine would pass 60 lines. The routines
+both kernels share and that depend on the exponent (the line search, the face solve) are
+written once and compiled twice from a factory (:func:`_line_search_on`,
+:func:`_face_solver_on`): on the general cost functions for :func:`solve_frames`, on their
+p = 2 forms for :func:`solve_frames2`, whose first run so compiles none of the general
+exponent's code (16.4e9 instead of 19.0e9 instructions, ``benchmarks/bench_compile_count.py``).
 
 Notation (one frame): ``A`` (2, m) maps activations to joint moments, ``b`` (2,) is the
 moment target, ``f(a) = a**p`` the cost, ``[lo, hi]`` the activation box, ``T`` the reserve
