@@ -418,7 +418,7 @@ def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
     A plain semi-smooth Newton iteration on the dual: it is piecewise quadratic, so a full
     step from ``nu`` lands on the maximum of the quadratic of ``nu``'s free set, and once
     the free set repeats the gradient vanishes (finite termination). A full step that
-    :func:`_line_search` would not accept at once is replaced by that search's, so the
+    :func:`_line_search2` would not accept at once is replaced by that search's, so the
     iterates are :func:`_newton`'s (same answer, bit for bit); at most
     ``min(max_iter, _FIRST_ITER)`` steps. ``solved`` only when the gradient met the
     tolerance of :func:`solve_frames` and the answer proves ``b`` inside the zonotope
@@ -482,7 +482,7 @@ def _solve2(A, t, b0, b1, lo, hi, rtol, max_iter, nu_out, a_out):
         h01 = 0.0
         h11 = 0.0
         slack = hi - lo  # the least slack of a free muscle to its bounds
-        for i in range(m):  # as _evaluate at p = 2
+        for i in range(m):  # as _evaluate2, plus the least slack and a_out
             a0 = A[t, 0, i]
             a1 = A[t, 1, i]
             x = 0.5 * (a0 * nu0 + a1 * nu1)
